@@ -84,7 +84,11 @@ fn header_bytes(dtype: Dtype, shape: &[usize]) -> Vec<u8> {
 /// Write a whole array at once (atomically: temporary file then rename).
 pub fn write_array(path: &Path, dtype: Dtype, shape: &[usize], data: &[u8]) -> std::io::Result<()> {
     let n: usize = shape.iter().product();
-    assert_eq!(n * dtype.size(), data.len(), "npy data length does not match shape");
+    assert_eq!(
+        n * dtype.size(),
+        data.len(),
+        "npy data length does not match shape"
+    );
     let tmp = path.with_extension("npy.tmp");
     {
         let mut f = File::create(&tmp)?;
@@ -135,7 +139,7 @@ impl NpyAppender {
     /// discarding anything after them (used on resume).
     pub fn reopen(path: &Path, keep_frames: usize) -> std::io::Result<Self> {
         let info = read_header(path)?;
-        let mut file = OpenOptions::new().read(true).write(true).open(path)?;
+        let file = OpenOptions::new().read(true).write(true).open(path)?;
         let frame_shape = info.shape[1..].to_vec();
         let frame_bytes = frame_shape.iter().product::<usize>() * info.dtype.size();
         let available = info.shape.first().copied().unwrap_or(0);
@@ -231,7 +235,10 @@ pub fn read_header(path: &Path) -> std::io::Result<NpyInfo> {
     let dtype = Dtype::from_descr(descr)
         .ok_or_else(|| bad(format!("{}: unsupported dtype {descr}", path.display())))?;
     if dict.contains("'fortran_order': True") {
-        return Err(bad(format!("{}: Fortran order not supported", path.display())));
+        return Err(bad(format!(
+            "{}: Fortran order not supported",
+            path.display()
+        )));
     }
     let shape_s = dict
         .split("'shape':")

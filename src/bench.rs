@@ -1,0 +1,128 @@
+//! `bedload bench`: particle-steps per second of the stepper on a settled bed.
+
+use anyhow::{Context, Result};
+use bedload::config::Config;
+use bedload::run::initial_state;
+use bedload::stepper::{Stage, Stepper};
+use std::path::PathBuf;
+use std::time::Instant;
+
+#[derive(clap::Args)]
+pub struct BenchArgs {
+    /// Settled bed (particle CSV). Default: bench/bed-3000.csv.
+    #[arg(long, default_value = "bench/bed-3000.csv")]
+    bed: PathBuf,
+    /// Steps per repetition.
+    #[arg(long, default_value_t = 2000)]
+    steps: u64,
+    /// Repetitions (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    reps: usize,
+    /// Thread counts to measure, comma separated.
+    #[arg(long, default_value = "1,2", value_delimiter = ',')]
+    threads: Vec<usize>,
+    /// Integrators to measure, comma separated (verlet, rk4).
+    #[arg(long, default_value = "verlet,rk4", value_delimiter = ',')]
+    integrators: Vec<String>,
+    /// Fluid model on (drag, shielding, buoyancy, added mass, tracker) or off (contacts + gravity/buoyancy).
+    #[arg(long, default_value = "on", value_parser = ["on", "off", "both"])]
+    fluid: String,
+    /// Config overrides (e.g. neighbor.skin_d50=0.2).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+pub fn run(a: BenchArgs) -> Result<()> {
+    if !a.bed.exists() {
+        anyhow::bail!(bedload::InputError::Other(format!(
+            "bed file {} not found (run from the repository root, or pass --bed runs/<name>/bed.csv)",
+            a.bed.display()
+        )));
+    }
+    let fluids: Vec<bool> = match a.fluid.as_str() {
+        "on" => vec![true],
+        "off" => vec![false],
+        _ => vec![false, true],
+    };
+    println!(
+        "{:<8} {:<6} {:>7} {:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8}",
+        "integr.",
+        "fluid",
+        "threads",
+        "p-steps/s",
+        "us/step",
+        "nbr%",
+        "fluid%",
+        "cont%",
+        "integ%",
+        "builds"
+    );
+    for integ in &a.integrators {
+        match integ.as_str() {
+            "verlet" | "rk4" => {}
+            o => anyhow::bail!(bedload::InputError::Other(format!(
+                "unknown integrator `{o}` (verlet, rk4)"
+            ))),
+        };
+        for &fluid in &fluids {
+            for &th in &a.threads {
+                let mut set = a.set.clone();
+                set.push(format!("particles.bed={:?}", a.bed.display().to_string()));
+                set.push(format!("flow.enabled={fluid}"));
+                set.push(format!("time.integrator={:?}", integ));
+                let cfg = Config::load("paper-3", &set)?;
+                let pool = rayon::ThreadPoolBuilder::new().num_threads(th).build()?;
+                let (rates, times, builds) = pool.install(|| -> Result<_> {
+                    let (mut st, _) = initial_state(&cfg).context("bed")?;
+                    let mut stp = Stepper::from_config(&cfg, &st);
+                    if fluid {
+                        st.tracker
+                            .update(5, cfg.domain.lx, &st.pos, &st.radius, |_| true);
+                        stp.z_zero = st.tracker.z_bed - 2.0 * cfg.particles.size.d50;
+                        stp.drag_on = true;
+                    }
+                    stp.init_forces(&mut st);
+                    for _ in 0..200 {
+                        stp.step(&mut st);
+                    }
+                    let mut rates = vec![];
+                    let mut times = vec![];
+                    let mut builds = 0;
+                    for _ in 0..a.reps {
+                        stp.times = Default::default();
+                        let b0 = stp.nl.builds;
+                        let t0 = Instant::now();
+                        for _ in 0..a.steps {
+                            stp.step(&mut st);
+                        }
+                        let el = t0.elapsed().as_secs_f64();
+                        rates.push(a.steps as f64 * st.len() as f64 / el);
+                        times.push(stp.times.clone());
+                        builds = stp.nl.builds - b0;
+                    }
+                    Ok((rates, times, builds))
+                })?;
+                let mut idx: Vec<usize> = (0..rates.len()).collect();
+                idx.sort_by(|&x, &y| rates[x].total_cmp(&rates[y]));
+                let med = idx[idx.len() / 2];
+                let t = &times[med];
+                let tot = t.total().as_secs_f64().max(1e-12);
+                let pct = |s: Stage| 100.0 * t.get(s).as_secs_f64() / tot;
+                println!(
+                    "{:<8} {:<6} {:>7} {:>12.3e} {:>10.1} {:>8.1} {:>8.1} {:>8.1} {:>8.1} {:>8}",
+                    integ,
+                    if fluid { "on" } else { "off" },
+                    th,
+                    rates[med],
+                    tot / a.steps as f64 * 1e6,
+                    pct(Stage::Neighbor),
+                    pct(Stage::Fluid),
+                    pct(Stage::Contacts),
+                    pct(Stage::Integrate),
+                    builds
+                );
+            }
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,347 @@
+//! Neighbour search: a cell list feeding a Verlet (half) list with a skin,
+//! periodic in x and y, with per-pair cutoffs `r_i + r_j + skin`.
+//!
+//! * Positions are wrapped into the box only at a rebuild, and each pair
+//!   stores the periodic shift of j; between rebuilds particles may leave the
+//!   box by less than half a skin, and the stored shifts stay valid.
+//! * The list is rebuilt when some particle has moved more than half the skin
+//!   since the last build.
+//! * Pairs are sorted by (i, j) with i < j, so the order of every force sum is
+//!   canonical: it depends neither on the thread count nor on when the list
+//!   was rebuilt. Tangential springs are carried from the old list to the new
+//!   one by a merge over this order.
+//! * The same cell list gives each particle its first upstream neighbour for
+//!   the shielding model (see [`crate::fluid`]).
+
+use crate::contact::PairCoeffs;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// One candidate pair of the Verlet list.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Pair {
+    /// First particle (i < j).
+    pub i: u32,
+    /// Second particle.
+    pub j: u32,
+    /// Periodic shift added to j's position, m (multiples of Lx, Ly).
+    pub shift: DVec3,
+    /// Stiffness and damping of the pair.
+    pub coeffs: PairCoeffs,
+    /// Tangential spring (the contact history), m. Zero when not touching.
+    pub spring: DVec3,
+}
+
+/// No upstream neighbour.
+pub const NONE: u32 = u32::MAX;
+
+/// Verlet list and the cell grid that builds it.
+#[derive(Debug, Default)]
+pub struct NeighborList {
+    /// Candidate pairs sorted by (i, j).
+    pub pairs: Vec<Pair>,
+    /// For particle k, pairs `own_start[k]..own_start[k+1]` have i = k.
+    pub own_start: Vec<u32>,
+    /// For particle k, `rev[rev_start[k]..rev_start[k+1]]` are the pairs with j = k.
+    pub rev_start: Vec<u32>,
+    pub rev: Vec<u32>,
+    /// Positions at the last build, m.
+    pub ref_pos: Vec<DVec3>,
+    /// First upstream neighbour (index, shift added to its position) for shielding.
+    pub upstream: Vec<(u32, DVec3)>,
+    /// Number of builds so far.
+    pub builds: u64,
+    scratch_old: Vec<Pair>,
+    cell_of: Vec<u32>,
+    cell_start: Vec<u32>,
+    cell_items: Vec<u32>,
+}
+
+/// Geometry needed by a rebuild.
+pub struct Geometry {
+    pub lx: f64,
+    pub ly: f64,
+    /// Verlet skin, m.
+    pub skin: f64,
+    /// Largest radius, m.
+    pub r_max: f64,
+    /// Upstream search range for shielding, m (0: no shielding search).
+    pub shield_range: f64,
+}
+
+struct Grid {
+    nx: i64,
+    ny: i64,
+    nz: i64,
+    wx: f64,
+    wy: f64,
+    wz: f64,
+    zmin: f64,
+}
+
+impl Grid {
+    fn cell(&self, p: DVec3) -> (i64, i64, i64) {
+        let cx = ((p.x / self.wx) as i64).clamp(0, self.nx - 1);
+        let cy = ((p.y / self.wy) as i64).clamp(0, self.ny - 1);
+        let cz = (((p.z - self.zmin) / self.wz) as i64).clamp(0, self.nz - 1);
+        (cx, cy, cz)
+    }
+    fn id(&self, cx: i64, cy: i64, cz: i64) -> usize {
+        ((cz * self.ny + cy) * self.nx + cx) as usize
+    }
+}
+
+impl NeighborList {
+    /// True when some particle moved more than half the skin since the last build.
+    pub fn needs_rebuild(&self, pos: &[DVec3], skin: f64) -> bool {
+        if self.ref_pos.len() != pos.len() {
+            return true;
+        }
+        let lim = 0.25 * skin * skin;
+        pos.par_iter()
+            .zip(self.ref_pos.par_iter())
+            .with_min_len(1024)
+            .any(|(p, r)| (*p - *r).length_squared() > lim)
+    }
+
+    /// Rebuild the list. `pos` must already be wrapped into the box.
+    /// `coeffs(i, j)` gives the pair coefficients; fixed-fixed pairs are
+    /// skipped. Springs of pairs present in the old list are kept.
+    pub fn rebuild(
+        &mut self,
+        pos: &[DVec3],
+        radius: &[f64],
+        fixed: &[bool],
+        geo: &Geometry,
+        coeffs: &(dyn Fn(usize, usize) -> PairCoeffs + Sync),
+    ) {
+        let n = pos.len();
+        let cut = 2.0 * geo.r_max + geo.skin;
+        let zmin = pos.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+        let zmax = pos.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+        let nx = ((geo.lx / cut).floor() as i64).max(3);
+        let ny = ((geo.ly / cut).floor() as i64).max(3);
+        let nz = (((zmax - zmin) / cut).floor() as i64 + 1).clamp(1, 1 << 20);
+        let grid = Grid {
+            nx,
+            ny,
+            nz,
+            wx: geo.lx / nx as f64,
+            wy: geo.ly / ny as f64,
+            wz: cut,
+            zmin,
+        };
+        let ncell = (nx * ny * nz) as usize;
+        // counting sort of particles into cells
+        self.cell_of.clear();
+        self.cell_of.extend(pos.iter().map(|p| {
+            let (a, b, c) = grid.cell(*p);
+            grid.id(a, b, c) as u32
+        }));
+        self.cell_start.clear();
+        self.cell_start.resize(ncell + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for k in 0..ncell {
+            self.cell_start[k + 1] += self.cell_start[k];
+        }
+        self.cell_items.clear();
+        self.cell_items.resize(n, 0);
+        {
+            let mut fill = self.cell_start.clone();
+            for (idx, &c) in self.cell_of.iter().enumerate() {
+                self.cell_items[fill[c as usize] as usize] = idx as u32;
+                fill[c as usize] += 1;
+            }
+        }
+        let cell_start = &self.cell_start;
+        let cell_items = &self.cell_items;
+        let grid = &grid;
+
+        // Candidate pairs per block of particles, in (i, j) order.
+        const BLOCK: usize = 256;
+        let nblocks = n.div_ceil(BLOCK);
+        let blocks: Vec<Vec<Pair>> = (0..nblocks)
+            .into_par_iter()
+            .map(|b| {
+                let mut out = Vec::with_capacity(BLOCK * 8);
+                let mut row: Vec<Pair> = Vec::with_capacity(32);
+                for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
+                    row.clear();
+                    let pi = pos[i];
+                    let (cx, cy, cz) = grid.cell(pi);
+                    for dz in -1..=1 {
+                        let z = cz + dz;
+                        if z < 0 || z >= grid.nz {
+                            continue;
+                        }
+                        for dy in -1..=1 {
+                            let (y, sy) = wrap(cy + dy, grid.ny);
+                            for dx in -1..=1 {
+                                let (x, sx) = wrap(cx + dx, grid.nx);
+                                let cid = grid.id(x, y, z);
+                                let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
+                                for &j in &cell_items
+                                    [cell_start[cid] as usize..cell_start[cid + 1] as usize]
+                                {
+                                    let j = j as usize;
+                                    if j <= i || (fixed[i] && fixed[j]) {
+                                        continue;
+                                    }
+                                    let d = pi - (pos[j] + shift);
+                                    let rc = radius[i] + radius[j] + geo.skin;
+                                    if d.length_squared() < rc * rc {
+                                        row.push(Pair {
+                                            i: i as u32,
+                                            j: j as u32,
+                                            shift,
+                                            coeffs: coeffs(i, j),
+                                            spring: DVec3::ZERO,
+                                        });
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    row.sort_unstable_by_key(|p| p.j);
+                    out.extend_from_slice(&row);
+                }
+                out
+            })
+            .collect();
+
+        // Swap in the new list, keeping the old one to carry springs over.
+        std::mem::swap(&mut self.scratch_old, &mut self.pairs);
+        self.pairs.clear();
+        for b in &blocks {
+            self.pairs.extend_from_slice(b);
+        }
+        {
+            let old = &self.scratch_old;
+            let mut k = 0;
+            for p in self.pairs.iter_mut() {
+                while k < old.len() && (old[k].i, old[k].j) < (p.i, p.j) {
+                    k += 1;
+                }
+                if k < old.len() && (old[k].i, old[k].j) == (p.i, p.j) {
+                    p.spring = old[k].spring;
+                }
+            }
+        }
+        // CSR indices
+        self.own_start.clear();
+        self.own_start.resize(n + 1, 0);
+        self.rev_start.clear();
+        self.rev_start.resize(n + 1, 0);
+        for p in &self.pairs {
+            self.own_start[p.i as usize + 1] += 1;
+            self.rev_start[p.j as usize + 1] += 1;
+        }
+        for k in 0..n {
+            self.own_start[k + 1] += self.own_start[k];
+            self.rev_start[k + 1] += self.rev_start[k];
+        }
+        self.rev.clear();
+        self.rev.resize(self.pairs.len(), 0);
+        {
+            let mut fill = self.rev_start.clone();
+            for (idx, p) in self.pairs.iter().enumerate() {
+                let j = p.j as usize;
+                self.rev[fill[j] as usize] = idx as u32;
+                fill[j] += 1;
+            }
+        }
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(pos);
+
+        // Shielding: nearest upstream particle whose frontal (y-z) footprint overlaps.
+        self.upstream.clear();
+        if geo.shield_range > 0.0 {
+            let kx = ((geo.shield_range / grid.wx).ceil() as i64).min(grid.nx - 1);
+            let ups: Vec<(u32, DVec3)> = (0..n)
+                .into_par_iter()
+                .map(|i| {
+                    if fixed[i] {
+                        return (NONE, DVec3::ZERO);
+                    }
+                    let pi = pos[i];
+                    let (cx, cy, cz) = grid.cell(pi);
+                    let mut best = (NONE, DVec3::ZERO);
+                    let mut best_dx = geo.shield_range;
+                    for dz in -1..=1 {
+                        let z = cz + dz;
+                        if z < 0 || z >= grid.nz {
+                            continue;
+                        }
+                        for dy in -1..=1 {
+                            let (y, sy) = wrap(cy + dy, grid.ny);
+                            for dx in -kx..=0 {
+                                let (x, sx) = wrap(cx + dx, grid.nx);
+                                let cid = grid.id(x, y, z);
+                                let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
+                                for &j in &cell_items
+                                    [cell_start[cid] as usize..cell_start[cid + 1] as usize]
+                                {
+                                    let j = j as usize;
+                                    if j == i {
+                                        continue;
+                                    }
+                                    let pj = pos[j] + shift;
+                                    let ddx = pi.x - pj.x;
+                                    let rs = radius[i] + radius[j];
+                                    let (ddy, ddz) = (pi.y - pj.y, pi.z - pj.z);
+                                    if ddx > 0.0
+                                        && (ddx < best_dx
+                                            || (ddx == best_dx && j < best.0 as usize))
+                                        && ddy * ddy + ddz * ddz < rs * rs
+                                    {
+                                        best_dx = ddx;
+                                        best = (j as u32, shift);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    best
+                })
+                .collect();
+            self.upstream = ups;
+        }
+        self.builds += 1;
+    }
+
+    /// Springs of touching pairs, as (i, j, spring), in canonical order.
+    pub fn springs(&self) -> Vec<(u32, u32, DVec3)> {
+        self.pairs
+            .iter()
+            .filter(|p| p.spring != DVec3::ZERO)
+            .map(|p| (p.i, p.j, p.spring))
+            .collect()
+    }
+
+    /// Set springs (e.g. from a checkpoint) on the current pairs.
+    pub fn set_springs(&mut self, springs: &[(u32, u32, DVec3)]) {
+        let mut k = 0;
+        for p in self.pairs.iter_mut() {
+            while k < springs.len() && (springs[k].0, springs[k].1) < (p.i, p.j) {
+                k += 1;
+            }
+            if k < springs.len() && (springs[k].0, springs[k].1) == (p.i, p.j) {
+                p.spring = springs[k].2;
+            }
+        }
+    }
+}
+
+/// Periodic wrap of a cell index; returns (index, image shift of the cell).
+#[inline]
+fn wrap(c: i64, n: i64) -> (i64, i64) {
+    if c < 0 {
+        (c + n, -1)
+    } else if c >= n {
+        (c - n, 1)
+    } else {
+        (c, 0)
+    }
+}

@@ -1,0 +1,352 @@
+//! Run-directory outputs: `series.csv`, snapshots, manifest (see
+//! `docs/output.md`). Output sinks implement [`OutputSink`].
+
+use crate::config::Precision;
+use crate::npy::{self, Dtype, NpyAppender};
+use crate::state::State;
+use serde::{Deserialize, Serialize};
+use std::fs::{File, OpenOptions};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Write a file atomically: temporary file, fsync, rename.
+pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let tmp = path.with_extension(format!(
+        "{}.tmp",
+        path.extension().and_then(|e| e.to_str()).unwrap_or("")
+    ));
+    {
+        let mut f = File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+    }
+    std::fs::rename(&tmp, path)
+}
+
+/// One row of `series.csv`.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+pub struct SeriesRow {
+    /// s since flow start.
+    pub time: f64,
+    /// m^2/s.
+    pub q: f64,
+    pub q_star: f64,
+    /// m.
+    pub z_bed: f64,
+    pub moving: usize,
+    /// J.
+    pub kinetic_energy: f64,
+    pub max_overlap_d50: f64,
+    pub contacts: usize,
+}
+
+/// Header of `series.csv`.
+pub const SERIES_HEADER: &str =
+    "time,q,q_star,z_bed,moving,kinetic_energy,max_overlap_d50,contacts";
+
+impl SeriesRow {
+    pub fn csv(&self) -> String {
+        format!(
+            "{:.6},{:.6e},{:.6e},{:.6e},{},{:.6e},{:.6e},{}",
+            self.time,
+            self.q,
+            self.q_star,
+            self.z_bed,
+            self.moving,
+            self.kinetic_energy,
+            self.max_overlap_d50,
+            self.contacts
+        )
+    }
+}
+
+/// Something that receives output frames.
+pub trait OutputSink {
+    /// Write one frame.
+    fn frame(&mut self, state: &State, row: &SeriesRow) -> std::io::Result<()>;
+    /// Flush to disk (at checkpoints and at the end).
+    fn sync(&mut self) -> std::io::Result<()>;
+}
+
+/// Appends rows to `series.csv`.
+pub struct SeriesCsv {
+    file: File,
+}
+
+impl SeriesCsv {
+    /// Create with header (or reopen keeping `keep` rows, for resume).
+    pub fn open(path: &Path, keep: Option<usize>) -> std::io::Result<Self> {
+        match keep {
+            None => {
+                let mut file = File::create(path)?;
+                writeln!(file, "{SERIES_HEADER}")?;
+                Ok(SeriesCsv { file })
+            }
+            Some(k) => {
+                let text = std::fs::read_to_string(path)?;
+                let mut out: String = String::new();
+                for line in text.lines().take(k + 1) {
+                    out.push_str(line);
+                    out.push('\n');
+                }
+                atomic_write(path, out.as_bytes())?;
+                let file = OpenOptions::new().append(true).open(path)?;
+                Ok(SeriesCsv { file })
+            }
+        }
+    }
+}
+
+impl OutputSink for SeriesCsv {
+    fn frame(&mut self, _state: &State, row: &SeriesRow) -> std::io::Result<()> {
+        writeln!(self.file, "{}", row.csv())
+    }
+    fn sync(&mut self) -> std::io::Result<()> {
+        self.file.sync_data()
+    }
+}
+
+/// Snapshot writer: one `.npy` per field in `snapshots/`.
+pub struct Snapshots {
+    time: NpyAppender,
+    pos: NpyAppender,
+    image: NpyAppender,
+    vel: NpyAppender,
+    omega: NpyAppender,
+    precision: Precision,
+    lx: f64,
+    ly: f64,
+    buf: Vec<u8>,
+}
+
+impl Snapshots {
+    /// Create the snapshot files (or reopen keeping `keep` frames).
+    pub fn open(
+        dir: &Path,
+        state: &State,
+        (lx, ly): (f64, f64),
+        precision: Precision,
+        keep: Option<usize>,
+    ) -> std::io::Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        let n = state.len();
+        let d: Vec<f64> = state.radius.iter().map(|r| 2.0 * r).collect();
+        npy::write_array(
+            &dir.join("diameter.npy"),
+            Dtype::F64,
+            &[n],
+            &npy::f64_bytes(&d),
+        )?;
+        let fx: Vec<u8> = state.fixed.iter().map(|&f| f as u8).collect();
+        npy::write_array(&dir.join("fixed.npy"), Dtype::U8, &[n], &fx)?;
+        let fdt = match precision {
+            Precision::F32 => Dtype::F32,
+            Precision::F64 => Dtype::F64,
+        };
+        let open = |name: &str, dt: Dtype, shape: &[usize]| -> std::io::Result<NpyAppender> {
+            let p = dir.join(name);
+            match keep {
+                None => NpyAppender::create(&p, dt, shape),
+                Some(k) => NpyAppender::reopen(&p, k),
+            }
+        };
+        Ok(Snapshots {
+            time: open("time.npy", Dtype::F64, &[])?,
+            pos: open("pos.npy", fdt, &[n, 3])?,
+            image: open("image.npy", Dtype::I32, &[n, 2])?,
+            vel: open("vel.npy", fdt, &[n, 3])?,
+            omega: open("omega.npy", fdt, &[n, 3])?,
+            precision,
+            lx,
+            ly,
+            buf: Vec::with_capacity(n * 24),
+        })
+    }
+
+    fn vec3(buf: &mut Vec<u8>, v: impl Iterator<Item = [f64; 3]>, p: Precision) {
+        buf.clear();
+        for a in v {
+            for x in a {
+                match p {
+                    Precision::F32 => buf.extend_from_slice(&(x as f32).to_le_bytes()),
+                    Precision::F64 => buf.extend_from_slice(&x.to_le_bytes()),
+                }
+            }
+        }
+    }
+}
+
+impl OutputSink for Snapshots {
+    fn frame(&mut self, state: &State, row: &SeriesRow) -> std::io::Result<()> {
+        let p = self.precision;
+        // wrapped positions with matching image counters
+        let (lx, ly) = (self.lx, self.ly);
+        let mut imgs: Vec<u8> = Vec::with_capacity(state.len() * 8);
+        Self::vec3(
+            &mut self.buf,
+            state.pos.iter().zip(state.image.iter()).map(|(q, im)| {
+                let (fx, fy) = ((q.x / lx).floor(), (q.y / ly).floor());
+                imgs.extend_from_slice(&(im[0] + fx as i32).to_le_bytes());
+                imgs.extend_from_slice(&(im[1] + fy as i32).to_le_bytes());
+                [q.x - fx * lx, q.y - fy * ly, q.z]
+            }),
+            p,
+        );
+        self.pos.append(&self.buf)?;
+        self.image.append(&imgs)?;
+        Self::vec3(&mut self.buf, state.vel.iter().map(|v| v.to_array()), p);
+        self.vel.append(&self.buf)?;
+        Self::vec3(&mut self.buf, state.omega.iter().map(|v| v.to_array()), p);
+        self.omega.append(&self.buf)?;
+        // time last: a frame counts once its time is written
+        self.time.append(&row.time.to_le_bytes())?;
+        Ok(())
+    }
+    fn sync(&mut self) -> std::io::Result<()> {
+        for a in [
+            &mut self.pos,
+            &mut self.image,
+            &mut self.vel,
+            &mut self.omega,
+            &mut self.time,
+        ] {
+            a.sync()?;
+        }
+        Ok(())
+    }
+}
+
+/// Status of a run, as recorded in the manifest.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    Running,
+    Interrupted,
+    Failed,
+    Finished,
+}
+
+/// `manifest.json`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Manifest {
+    pub program: String,
+    pub version: String,
+    pub git_revision: Option<String>,
+    pub seed: u64,
+    pub threads: usize,
+    pub started: String,
+    pub ended: Option<String>,
+    pub status: Status,
+    pub reason: Option<String>,
+    pub n_particles: usize,
+    /// Nominal d50 (used in q*, tau*), m.
+    pub d50_nominal: f64,
+    /// Realised volume-weighted d50 of the particles, m.
+    pub d50_realised_volume: f64,
+    pub lx: f64,
+    pub ly: f64,
+    pub rho_s: f64,
+    pub rho_f: f64,
+    /// |g|, m/s^2.
+    pub g: f64,
+    pub tau_star: f64,
+    /// Pa.
+    pub tau0: f64,
+    /// m/s.
+    pub u_tau: f64,
+    /// Threshold velocity u_th (eq. 17), m/s.
+    pub u_th: f64,
+    /// t_s, s.
+    pub spinup: f64,
+    /// T, s.
+    pub duration: f64,
+    pub output_interval: f64,
+    pub integrator: String,
+    pub dt: f64,
+    /// Frames written.
+    pub frames: u64,
+    /// Steps done.
+    pub steps: u64,
+    /// Settle time used, s.
+    pub settle_time: Option<f64>,
+    /// Particles fixed by roughening.
+    pub fixed_particles: usize,
+    /// Wall seconds.
+    pub wall_seconds: f64,
+    /// Command line that made the run.
+    pub command: String,
+    /// Where this run's bed came from.
+    pub bed_source: String,
+}
+
+impl Manifest {
+    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
+        let s = serde_json::to_string_pretty(self).expect("manifest serialises");
+        atomic_write(&dir.join("manifest.json"), s.as_bytes())
+    }
+    pub fn read(dir: &Path) -> std::io::Result<Manifest> {
+        let s = std::fs::read_to_string(dir.join("manifest.json"))?;
+        serde_json::from_str(&s)
+            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
+    }
+}
+
+/// The current UTC time as RFC 3339 (no external crate).
+pub fn now_rfc3339() -> String {
+    let t = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs() as i64)
+        .unwrap_or(0);
+    let (days, secs) = (t.div_euclid(86400), t.rem_euclid(86400));
+    // civil from days (Howard Hinnant)
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36524 - doe / 146_096) / 365;
+    let y = yoe + era * 400;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = if m <= 2 { y + 1 } else { y };
+    format!(
+        "{y:04}-{m:02}-{d:02}T{:02}:{:02}:{:02}Z",
+        secs / 3600,
+        (secs / 60) % 60,
+        secs % 60
+    )
+}
+
+/// Git revision of the source tree, if known at build time or from `git`.
+pub fn git_revision() -> Option<String> {
+    if let Some(r) = option_env!("BEDLOAD_GIT_REV") {
+        return Some(r.to_string());
+    }
+    None
+}
+
+/// Paths inside a run directory.
+pub struct RunPaths {
+    pub dir: PathBuf,
+}
+
+impl RunPaths {
+    pub fn new(dir: impl Into<PathBuf>) -> Self {
+        RunPaths { dir: dir.into() }
+    }
+    pub fn config(&self) -> PathBuf {
+        self.dir.join("config.toml")
+    }
+    pub fn series(&self) -> PathBuf {
+        self.dir.join("series.csv")
+    }
+    pub fn bed(&self) -> PathBuf {
+        self.dir.join("bed.csv")
+    }
+    pub fn snapshots(&self) -> PathBuf {
+        self.dir.join("snapshots")
+    }
+    pub fn checkpoint(&self) -> PathBuf {
+        self.dir.join("checkpoint.bin")
+    }
+}

@@ -1,0 +1,334 @@
+//! Initial states: random fill, particle CSV files (scenes and saved beds).
+
+use crate::config::Config;
+use crate::error::InputError;
+use crate::sizes;
+use crate::state::State;
+use glam::DVec3;
+use rand::{Rng, SeedableRng};
+use rand_pcg::Pcg64;
+use std::path::Path;
+
+/// Particles read from a CSV file.
+#[derive(Debug, Clone, Default)]
+pub struct ParticleSet {
+    pub pos: Vec<DVec3>,
+    pub vel: Vec<DVec3>,
+    pub omega: Vec<DVec3>,
+    pub diameter: Vec<f64>,
+    pub fixed: Vec<bool>,
+}
+
+const COLUMNS: [&str; 11] = [
+    "x", "y", "z", "d", "vx", "vy", "vz", "wx", "wy", "wz", "fixed",
+];
+
+/// Read a particle CSV (`x,y,z,d` required; `vx,vy,vz,wx,wy,wz,fixed`
+/// optional). Errors name the file, line and column.
+pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
+    let name = path.display().to_string();
+    let err = |msg: String| InputError::ParticleFile {
+        path: name.clone(),
+        msg,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| err(format!("cannot read: {e}")))?;
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'));
+    let (_, header) = lines
+        .next()
+        .ok_or_else(|| err("empty file (need a header line x,y,z,d,...)".into()))?;
+    let cols: Vec<String> = header.split(',').map(|s| s.trim().to_lowercase()).collect();
+    let mut idx = [usize::MAX; 11];
+    for (c, name_c) in cols.iter().enumerate() {
+        match COLUMNS.iter().position(|k| k == name_c) {
+            Some(k) => idx[k] = c,
+            None => {
+                return Err(err(format!(
+                    "unknown column `{name_c}` in header; allowed: {}",
+                    COLUMNS.join(",")
+                )))
+            }
+        }
+    }
+    for k in 0..4 {
+        if idx[k] == usize::MAX {
+            return Err(err(format!(
+                "missing required column `{}` (header must name x,y,z,d)",
+                COLUMNS[k]
+            )));
+        }
+    }
+    let mut set = ParticleSet::default();
+    for (ln, line) in lines {
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        if fields.len() != cols.len() {
+            return Err(err(format!(
+                "line {}: {} fields, header has {}",
+                ln + 1,
+                fields.len(),
+                cols.len()
+            )));
+        }
+        let mut v = [0.0f64; 11];
+        for k in 0..11 {
+            if idx[k] == usize::MAX {
+                continue;
+            }
+            let s = fields[idx[k]];
+            let x: f64 = s.parse().map_err(|_| {
+                err(format!(
+                    "line {}: column `{}`: `{s}` is not a number",
+                    ln + 1,
+                    COLUMNS[k]
+                ))
+            })?;
+            if !x.is_finite() {
+                return Err(err(format!(
+                    "line {}: column `{}` is not finite ({s})",
+                    ln + 1,
+                    COLUMNS[k]
+                )));
+            }
+            v[k] = x;
+        }
+        if v[3] <= 0.0 {
+            return Err(err(format!(
+                "line {}: diameter d must be > 0, got {}",
+                ln + 1,
+                v[3]
+            )));
+        }
+        if v[10] != 0.0 && v[10] != 1.0 {
+            return Err(err(format!(
+                "line {}: fixed must be 0 or 1, got {}",
+                ln + 1,
+                v[10]
+            )));
+        }
+        set.pos.push(DVec3::new(v[0], v[1], v[2]));
+        set.diameter.push(v[3]);
+        set.vel.push(DVec3::new(v[4], v[5], v[6]));
+        set.omega.push(DVec3::new(v[7], v[8], v[9]));
+        set.fixed.push(v[10] == 1.0);
+    }
+    if set.pos.is_empty() {
+        return Err(err("no particles in file".into()));
+    }
+    Ok(set)
+}
+
+/// Write a particle CSV with full (round-trip) precision.
+pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io::Result<()> {
+    use std::fmt::Write as _;
+    let mut s = String::with_capacity(st.len() * 200);
+    s.push_str(&COLUMNS.join(","));
+    s.push('\n');
+    for i in 0..st.len() {
+        let p = st.pos[i];
+        let (x, y) = (p.x.rem_euclid(lx), p.y.rem_euclid(ly));
+        let (v, w) = (st.vel[i], st.omega[i]);
+        let _ = writeln!(
+            s,
+            "{x:e},{y:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{}",
+            p.z,
+            2.0 * st.radius[i],
+            v.x,
+            v.y,
+            v.z,
+            w.x,
+            w.y,
+            w.z,
+            st.fixed[i] as u8
+        );
+    }
+    crate::output::atomic_write(path, s.as_bytes())
+}
+
+/// Check a particle set against the box: inside, above the wall, no large overlaps.
+pub fn check_particles(set: &ParticleSet, cfg: &Config, what: &str) -> Result<(), InputError> {
+    let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
+    let err = |msg: String| InputError::ParticleFile {
+        path: what.into(),
+        msg,
+    };
+    for (i, p) in set.pos.iter().enumerate() {
+        if p.x < 0.0 || p.x >= lx || p.y < 0.0 || p.y >= ly {
+            return Err(err(format!(
+                "particle {} (line {}) at ({}, {}, {}) is outside the box [0, {lx}) x [0, {ly})",
+                i,
+                i + 2,
+                p.x,
+                p.y,
+                p.z
+            )));
+        }
+        if cfg.domain.wall && p.z < 0.0 {
+            return Err(err(format!(
+                "particle {i} (line {}) is below the wall (z = {} < 0)",
+                i + 2,
+                p.z
+            )));
+        }
+    }
+    // overlaps larger than the guard: brute force on a coarse grid
+    let n = set.pos.len();
+    let dmax = set.diameter.iter().cloned().fold(0.0, f64::max);
+    let lim = cfg.guard.max_overlap_d50 * cfg.particles.size.d50;
+    let cell = dmax.max(1e-12);
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
+    for (i, p) in set.pos.iter().enumerate() {
+        grid.entry((
+            (p.x / cell) as i64,
+            (p.y / cell) as i64,
+            (p.z / cell).floor() as i64,
+        ))
+        .or_default()
+        .push(i);
+    }
+    let (nx, ny) = ((lx / cell) as i64 + 1, (ly / cell) as i64 + 1);
+    for i in 0..n {
+        let p = set.pos[i];
+        let c = (
+            (p.x / cell) as i64,
+            (p.y / cell) as i64,
+            (p.z / cell).floor() as i64,
+        );
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let key = (
+                        (c.0 + dx).rem_euclid(nx),
+                        (c.1 + dy).rem_euclid(ny),
+                        c.2 + dz,
+                    );
+                    if let Some(v) = grid.get(&key) {
+                        for &j in v {
+                            if j <= i {
+                                continue;
+                            }
+                            let mut d = p - set.pos[j];
+                            d.x -= lx * (d.x / lx).round();
+                            d.y -= ly * (d.y / ly).round();
+                            let ov = 0.5 * (set.diameter[i] + set.diameter[j]) - d.length();
+                            if ov > lim {
+                                return Err(err(format!(
+                                    "particles {i} and {j} overlap by {:.3e} m (> guard.max_overlap_d50 * d50 = {lim:.3e} m)",
+                                    ov
+                                )));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The state for a particle set.
+pub fn state_from_set(set: ParticleSet, seed: u64) -> State {
+    let radius = set.diameter.iter().map(|d| 0.5 * d).collect();
+    State::new(
+        set.pos,
+        set.vel,
+        set.omega,
+        radius,
+        set.fixed,
+        Pcg64::seed_from_u64(seed),
+    )
+}
+
+/// Random sequential fill of N non-overlapping spheres above the wall,
+/// in a layer whose solid fraction is `settle.fill_solid_fraction`.
+/// Returns the state (particles at rest) and the realised volume d50.
+pub fn fill(cfg: &Config) -> Result<State, InputError> {
+    let mut rng = Pcg64::seed_from_u64(cfg.seed);
+    let n = cfg.particles.n;
+    let mut d = sizes::draw_diameters(&cfg.particles.size, n, &mut rng);
+    // place large grains first (better packing), keep the order canonical
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| d[b].total_cmp(&d[a]).then(a.cmp(&b)));
+    d = order.iter().map(|&k| d[k]).collect();
+    let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
+    let vol: f64 = d
+        .iter()
+        .map(|x| std::f64::consts::PI / 6.0 * x * x * x)
+        .sum();
+    let mut height = vol / (cfg.settle.fill_solid_fraction * lx * ly);
+    let dmax = d.iter().cloned().fold(0.0, f64::max);
+    let cell = dmax;
+    let (nx, ny) = (
+        (lx / cell).floor().max(1.0) as i64,
+        (ly / cell).floor().max(1.0) as i64,
+    );
+    let (wx, wy) = (lx / nx as f64, ly / ny as f64);
+    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
+    let mut pos: Vec<DVec3> = Vec::with_capacity(n);
+    for (k, &dk) in d.iter().enumerate() {
+        let rk = 0.5 * dk;
+        let mut tries = 0;
+        loop {
+            tries += 1;
+            if tries % 2000 == 0 {
+                height *= 1.05;
+            }
+            if tries > 200_000 {
+                return Err(InputError::key(
+                    "particles.n",
+                    format!("could not place particle {k} of {n} without overlap; lower settle.fill_solid_fraction or n"),
+                ));
+            }
+            let p = DVec3::new(
+                rng.gen::<f64>() * lx,
+                rng.gen::<f64>() * ly,
+                rk + rng.gen::<f64>() * (height - dk).max(0.0) + 0.01 * dmax,
+            );
+            let c = (
+                (p.x / wx) as i64,
+                (p.y / wy) as i64,
+                (p.z / cell).floor() as i64,
+            );
+            let mut ok = true;
+            'outer: for dx in -1..=1 {
+                for dy in -1..=1 {
+                    for dz in -1..=1 {
+                        let key = (
+                            (c.0 + dx).rem_euclid(nx),
+                            (c.1 + dy).rem_euclid(ny),
+                            c.2 + dz,
+                        );
+                        if let Some(v) = grid.get(&key) {
+                            for &j in v {
+                                let mut dd = p - pos[j];
+                                dd.x -= lx * (dd.x / lx).round();
+                                dd.y -= ly * (dd.y / ly).round();
+                                let rs = rk + 0.5 * d[j];
+                                if dd.length_squared() < rs * rs {
+                                    ok = false;
+                                    break 'outer;
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            if ok {
+                grid.entry(c).or_default().push(k);
+                pos.push(p);
+                break;
+            }
+        }
+    }
+    let radius: Vec<f64> = d.iter().map(|x| 0.5 * x).collect();
+    let n = pos.len();
+    Ok(State::new(
+        pos,
+        vec![DVec3::ZERO; n],
+        vec![DVec3::ZERO; n],
+        radius,
+        vec![false; n],
+        rng,
+    ))
+}

@@ -1,0 +1,123 @@
+//! Grain size distributions.
+//!
+//! A sieve curve is by mass, so by default `d50` and `sigma_g` describe the
+//! volume-weighted lognormal. For a lognormal, the volume-weighted
+//! distribution of ln d has the same standard deviation and a median shifted
+//! by `+3 ln^2 sigma_g`, so diameters are drawn from the number-weighted
+//! lognormal with median `d50 exp(-3 ln^2 sigma_g)` (6.426 mm for 7.1 mm,
+//! sigma_g = 1.2). Normal deviates come from a Box-Muller transform written
+//! with `libm`, so the same seed gives the same sizes on every platform.
+
+use crate::config::{Size, SizeDistribution, Weighting};
+use rand::Rng;
+use rand_pcg::Pcg64;
+
+/// Median of the number-weighted distribution, m.
+pub fn number_median(s: &Size) -> f64 {
+    match s.weighting {
+        Weighting::Number => s.d50,
+        Weighting::Volume => {
+            let l = s.sigma_g.ln();
+            s.d50 * (-3.0 * l * l).exp()
+        }
+    }
+}
+
+/// A standard normal deviate (Box-Muller, libm maths).
+pub fn standard_normal(rng: &mut Pcg64) -> f64 {
+    loop {
+        let u1: f64 = rng.gen();
+        let u2: f64 = rng.gen();
+        if u1 > 1e-300 {
+            return libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2);
+        }
+    }
+}
+
+/// Draw `n` diameters, m.
+pub fn draw_diameters(s: &Size, n: usize, rng: &mut Pcg64) -> Vec<f64> {
+    match s.distribution {
+        SizeDistribution::List => (0..n).map(|i| s.diameters[i % s.diameters.len()]).collect(),
+        SizeDistribution::Lognormal => {
+            let dm = number_median(s);
+            let ls = s.sigma_g.ln();
+            (0..n)
+                .map(|_| loop {
+                    let z = standard_normal(rng);
+                    if z.abs() <= s.truncation || ls == 0.0 {
+                        break dm * libm::exp(ls * z);
+                    }
+                })
+                .collect()
+        }
+    }
+}
+
+/// Volume-weighted median diameter of a set of spheres, m (the diameter
+/// below which half the solid volume lies, interpolated).
+pub fn volume_d50(diameters: &[f64]) -> f64 {
+    if diameters.is_empty() {
+        return 0.0;
+    }
+    let mut d: Vec<f64> = diameters.to_vec();
+    d.sort_by(|a, b| a.total_cmp(b));
+    let total: f64 = d.iter().map(|x| x * x * x).sum();
+    let mut acc = 0.0;
+    for (k, x) in d.iter().enumerate() {
+        let v = x * x * x;
+        if acc + v >= 0.5 * total {
+            // interpolate in ln d between neighbours
+            let f = (0.5 * total - acc) / v;
+            let prev = if k > 0 { d[k - 1] } else { *x };
+            return prev + f * (x - prev);
+        }
+        acc += v;
+    }
+    *d.last().unwrap()
+}
+
+/// Number-weighted median diameter, m.
+pub fn number_d50(diameters: &[f64]) -> f64 {
+    let mut d: Vec<f64> = diameters.to_vec();
+    d.sort_by(|a, b| a.total_cmp(b));
+    let n = d.len();
+    if n == 0 {
+        0.0
+    } else if n % 2 == 1 {
+        d[n / 2]
+    } else {
+        0.5 * (d[n / 2 - 1] + d[n / 2])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    #[test]
+    fn volume_weighted_lognormal_has_requested_d50() {
+        let s = Size::default();
+        // number median 7.1 mm * exp(-3 ln^2 1.2) = 6.426 mm
+        assert!((number_median(&s) - 6.426e-3).abs() < 1e-6);
+        let mut rng = Pcg64::seed_from_u64(7);
+        let d = draw_diameters(&s, 200_000, &mut rng);
+        let ln_sd = {
+            let m = d.iter().map(|x| x.ln()).sum::<f64>() / d.len() as f64;
+            (d.iter().map(|x| (x.ln() - m).powi(2)).sum::<f64>() / d.len() as f64).sqrt()
+        };
+        // Truncation at 2.5 sigma reduces the std of ln d by a factor 0.9546
+        // (truncated-normal variance 1 - 2 a phi(a)/(2 Phi(a) - 1), a = 2.5).
+        assert!((ln_sd / 1.2f64.ln() - 0.9546).abs() < 0.005, "{ln_sd}");
+        assert!((number_d50(&d) / 6.426e-3 - 1.0).abs() < 0.005);
+        // Volume median is d50 within sampling error (and the truncation's
+        // small shift of the volume-weighted distribution).
+        assert!(
+            (volume_d50(&d) / 7.1e-3 - 1.0).abs() < 0.01,
+            "{}",
+            volume_d50(&d)
+        );
+        let lim = 6.426e-3 * (2.5 * 1.2f64.ln()).exp();
+        assert!(d.iter().all(|&x| x <= lim * (1.0 + 1e-12)));
+    }
+}

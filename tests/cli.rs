@@ -1,0 +1,149 @@
+//! The command line: bad input gives exit code 2, a message naming the key,
+//! and no run directory; the config printer round-trips.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bedload(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+#[test]
+fn bad_inputs_exit_2_and_name_the_key() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::write(
+        d.join("nan.csv"),
+        "x,y,z,d\n0.1,0.02,0.01,0.007\n0.2,0.02,NaN,0.007\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("text.csv"), "x,y,z,d\n0.1,0.02,abc,0.007\n").unwrap();
+    std::fs::write(d.join("nocol.csv"), "x,y,d\n0.1,0.02,0.007\n").unwrap();
+    std::fs::write(
+        d.join("badcol.csv"),
+        "x,y,z,d,colour\n0.1,0.02,0.01,0.007,3\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("short.csv"), "x,y,z,d\n0.1,0.02,0.01\n").unwrap();
+    std::fs::write(d.join("outside.csv"), "x,y,z,d\n0.5,0.02,0.01,0.007\n").unwrap();
+    std::fs::write(
+        d.join("overlap.csv"),
+        "x,y,z,d\n0.1,0.02,0.01,0.007\n0.101,0.02,0.01,0.007\n",
+    )
+    .unwrap();
+    std::fs::write(d.join("both.toml"), "[flow]\ntau_star = 0.1\ntau0 = 10.0\n").unwrap();
+    std::fs::write(d.join("v2.toml"), "version = 2\n").unwrap();
+    std::fs::write(d.join("syntax.toml"), "[time\ndt = 1\n").unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["--set", "flow.tau_starr=0.1"], "tau_starr"),
+        (&["--set", "colour=1"], "colour"),
+        (&["--set", "time.dt=-1e-6"], "time.dt"),
+        (&["--set", "time.dt=0"], "time.dt"),
+        (&["--set", "time.dt=\"abc\""], "time.dt"),
+        (&["--set", "time.dt=1e-4"], "time.dt"),
+        (&["--set", "particles.friction=-0.2"], "particles.friction"),
+        (&["--set", "particles.n=100000000"], "particles.n"),
+        (&["--set", "particles.n=0"], "particles.n"),
+        (&["--set", "flow.tau_star=0"], "flow.tau_star"),
+        (&["--set", "flow.tau_star=-0.05"], "flow.tau_star"),
+        (&["--set", "flow.tau0=-3"], "flow.tau0"),
+        (
+            &["--set", "particles.poisson_ratio=0.6"],
+            "particles.poisson_ratio",
+        ),
+        (
+            &["--set", "particles.size.sigma_g=0.8"],
+            "particles.size.sigma_g",
+        ),
+        (&["--set", "time.integrator=\"euler\""], "time.integrator"),
+        (&["--set", "domain.lx=0.01"], "domain.lx"),
+        (
+            &["--set", "time.output_interval=1e-7"],
+            "time.output_interval",
+        ),
+        (
+            &["--set", "contact.damping_alpha=-1"],
+            "contact.damping_alpha",
+        ),
+        (&["--set", "neighbor.skin_d50=0"], "neighbor.skin_d50"),
+        (&["--set", "nonsense"], "key=value"),
+        (&["--set", "particles.initial=\"nan.csv\""], "not finite"),
+        (&["--set", "particles.initial=\"text.csv\""], "column `z`"),
+        (
+            &["--set", "particles.initial=\"nocol.csv\""],
+            "missing required column `z`",
+        ),
+        (
+            &["--set", "particles.initial=\"badcol.csv\""],
+            "unknown column `colour`",
+        ),
+        (&["--set", "particles.initial=\"short.csv\""], "3 fields"),
+        (
+            &["--set", "particles.initial=\"outside.csv\""],
+            "outside the box",
+        ),
+        (&["--set", "particles.bed=\"overlap.csv\""], "overlap"),
+        (&["--set", "particles.bed=\"missing.csv\""], "cannot read"),
+    ];
+    for (k, (args, needle)) in cases.iter().enumerate() {
+        let out = d.join(format!("out{k}"));
+        let mut a = vec!["run", "demo", "--quiet", "--out", out.to_str().unwrap()];
+        a.extend_from_slice(args);
+        let (code, _, err) = bedload(&a, d);
+        assert_eq!(code, 2, "case {args:?}: exit {code}, stderr: {err}");
+        assert!(
+            err.contains(needle),
+            "case {args:?}: message does not name `{needle}`: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+        assert!(!out.exists(), "case {args:?}: a run directory was created");
+    }
+    // files and presets
+    let file_cases: &[(&[&str], &str)] = &[
+        (&["run", "paper-8"], "did you mean `paper-"),
+        (&["run", "dmeo"], "did you mean `demo`"),
+        (&["run", "both.toml"], "flow.tau_star"),
+        (&["run", "v2.toml"], "version"),
+        (&["run", "syntax.toml"], "line 1"),
+        (&["run", "nothere.toml"], "cannot read"),
+        (&["config", "paper-33"], "unknown preset"),
+        (&["run", "demo", "--threads", "0"], "--threads"),
+    ];
+    for (args, needle) in file_cases {
+        let (code, _, err) = bedload(args, d);
+        assert_eq!(code, 2, "case {args:?}: exit {code}, stderr: {err}");
+        assert!(
+            err.contains(needle),
+            "case {args:?}: `{needle}` not in: {err}"
+        );
+    }
+}
+
+#[test]
+fn config_prints_every_preset_and_round_trips_through_a_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, out, _) = bedload(&["presets"], dir.path());
+    assert_eq!(code, 0);
+    for p in ["demo", "paper-1", "paper-3a", "paper-3b", "paper-7"] {
+        assert!(out.contains(p), "{p} missing from presets list");
+    }
+    let (code, toml, _) = bedload(&["config", "paper-5"], dir.path());
+    assert_eq!(code, 0);
+    assert!(toml.contains("tau_star = 0.0908") && toml.contains("# "));
+    std::fs::write(dir.path().join("p5.toml"), &toml).unwrap();
+    let (code, toml2, err) = bedload(&["config", "p5.toml"], dir.path());
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(toml, toml2);
+    let (code, t3, _) = bedload(&["config", "paper-5", "--set", "flow.tau0=10"], dir.path());
+    assert_eq!(code, 0);
+    assert!(t3.contains("tau0 = 10") && !t3.contains("\ntau_star ="));
+}

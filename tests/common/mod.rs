@@ -1,0 +1,52 @@
+#![allow(dead_code)]
+//! Helpers shared by the integration tests.
+
+use bedload::config::{Config, IntegratorKind, Profile};
+use bedload::state::State;
+use glam::DVec3;
+use rand::SeedableRng;
+
+/// Standard grain diameter, m.
+pub const D: f64 = 7.1e-3;
+
+/// A dry config (no fluid, no gravity, no wall) for scenes.
+pub fn dry(integrator: IntegratorKind) -> Config {
+    let mut c = Config::default();
+    c.flow.enabled = false;
+    c.domain.gravity = [0.0; 3];
+    c.domain.wall = false;
+    c.domain.lx = 0.1;
+    c.domain.ly = 0.1;
+    c.time.integrator = integrator;
+    c.time.dt = 1e-6;
+    c.settle.enabled = false;
+    c.particles.initial = "scene".into();
+    c
+}
+
+/// Submerged in still water (buoyancy, added mass; drag as given).
+pub fn still_water(mut c: Config, drag: bool) -> Config {
+    c.flow.enabled = true;
+    c.flow.profile = Profile::Still;
+    c.flow.drag = drag;
+    c.flow.shielding = false;
+    c
+}
+
+/// A state of spheres.
+pub fn state(pos: &[DVec3], vel: &[DVec3], d: &[f64]) -> State {
+    let n = pos.len();
+    State::new(
+        pos.to_vec(),
+        vel.to_vec(),
+        vec![DVec3::ZERO; n],
+        d.iter().map(|x| 0.5 * x).collect(),
+        vec![false; n],
+        rand_pcg::Pcg64::seed_from_u64(1),
+    )
+}
+
+/// Sphere mass for the standard density, kg.
+pub fn mass(d: f64) -> f64 {
+    2650.0 * std::f64::consts::PI / 6.0 * d * d * d
+}

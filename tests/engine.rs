@@ -1,0 +1,129 @@
+//! Neighbour list, periodic wrap, determinism across thread counts.
+
+mod common;
+use bedload::config::{Config, IntegratorKind};
+use bedload::run::initial_state;
+use bedload::stepper::Stepper;
+use common::*;
+use glam::DVec3;
+
+/// A sphere resting on another that rests on the wall, both sliding along
+/// x and y (the top one faster, so a tangential spring builds up), across
+/// the periodic boundary or not.
+fn sheared_pair(x0: f64, y0: f64) -> (Vec<usize>, DVec3, bedload::State) {
+    let mut c = dry(IntegratorKind::Verlet);
+    c.domain.wall = true;
+    c.domain.gravity = [0.0, 0.0, -9.81];
+    let m = mass(D);
+    let r = 0.5 * D;
+    let kn_wall = 4.0 / 3.0 * r.sqrt() * 29e9 / (1.0 - 0.04);
+    let kn_pair = 4.0 / 3.0 * (0.5 * r).sqrt() * 29e9 / (2.0 * (1.0 - 0.04));
+    let dw = (2.0 * m * 9.81 / kn_wall).powf(2.0 / 3.0);
+    let dp = (m * 9.81 / kn_pair).powf(2.0 / 3.0);
+    let zb = r - dw;
+    let mut st = state(
+        &[DVec3::new(x0, y0, zb), DVec3::new(x0, y0, zb + D - dp)],
+        &[DVec3::new(2.0, 1.0, 0.0), DVec3::new(2.05, 1.0, 0.0)],
+        &[D, D],
+    );
+    let mut s = Stepper::from_config(&c, &st);
+    s.init_forces(&mut st);
+    let mut contacts = vec![];
+    for _ in 0..6000 {
+        contacts.push(s.step(&mut st).contacts);
+    }
+    let spring =
+        s.nl.pairs
+            .iter()
+            .find(|p| p.spring != DVec3::ZERO)
+            .map(|p| p.spring)
+            .unwrap_or_default();
+    (contacts, spring, st)
+}
+
+#[test]
+fn periodic_wrap_keeps_contacts_and_springs() {
+    // Crossing x = Lx and y = Ly (box 0.1 m) within 6 ms at (2, 1) m/s.
+    let (c1, s1, st1) = sheared_pair(0.1 - 0.006, 0.1 - 0.003);
+    // Same motion far from the boundary.
+    let (c2, s2, st2) = sheared_pair(0.03, 0.03);
+    assert!(
+        c1.iter().all(|&c| c == 2),
+        "contact lost while crossing the boundary"
+    );
+    assert!(c2.iter().all(|&c| c == 2));
+    assert!(
+        st1.image[0] == [1, 1] && st1.image[1] == [1, 1],
+        "particles did not wrap: {:?}",
+        st1.image
+    );
+    // the Coulomb cap allows |s| up to mu F_n / (k_t delta^1/2) ~ 1e-8 m here
+    assert!(s1.length() > 1e-9, "no tangential spring built up: {s1:?}");
+    // identical physics up to rounding of the shifted coordinates
+    assert!((s1 - s2).length() < 1e-6 * s1.length(), "{s1:?} vs {s2:?}");
+    let dv = (st1.vel[1] - st2.vel[1]).length();
+    assert!(dv < 1e-9, "{dv}");
+}
+
+fn small_bed_config(integ: IntegratorKind) -> Config {
+    let mut c = Config::preset("demo").unwrap();
+    c.particles.n = 400;
+    c.domain.lx = 0.06;
+    c.domain.ly = 0.05;
+    c.time.integrator = integ;
+    c
+}
+
+fn run_in_pool(threads: usize, integ: IntegratorKind) -> bedload::State {
+    let cfg = small_bed_config(integ);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    pool.install(|| {
+        let (mut st, _) = initial_state(&cfg).unwrap();
+        // throw the grains at each other and at the wall
+        for (i, v) in st.vel.iter_mut().enumerate() {
+            *v = DVec3::new(
+                0.2 * ((i % 5) as f64 - 2.0),
+                0.1 * ((i % 3) as f64 - 1.0),
+                -0.3 - 0.1 * (i % 7) as f64,
+            );
+        }
+        let mut s = Stepper::from_config(&cfg, &st);
+        s.init_forces(&mut st);
+        // falling, colliding grains
+        for _ in 0..8000 {
+            s.step(&mut st);
+        }
+        // then the fluid on
+        st.tracker
+            .update(5, cfg.domain.lx, &st.pos, &st.radius, |_| true);
+        s.z_zero = st.tracker.z_bed - 0.02;
+        s.drag_on = true;
+        s.init_forces(&mut st);
+        for _ in 0..1000 {
+            s.step(&mut st);
+        }
+        s.export_springs(&mut st);
+        st
+    })
+}
+
+#[test]
+fn bit_identical_for_1_2_4_threads() {
+    for integ in [IntegratorKind::Verlet, IntegratorKind::Rk4] {
+        let a = run_in_pool(1, integ);
+        let b = run_in_pool(2, integ);
+        let c = run_in_pool(4, integ);
+        let bits = |s: &bedload::State| postcard::to_allocvec(s).unwrap();
+        let wall = a.wall_springs.iter().filter(|s| **s != DVec3::ZERO).count();
+        assert!(
+            a.springs.len() > 10 && wall < a.len(),
+            "too few contacts formed: {} pairs, {wall} wall",
+            a.springs.len()
+        );
+        assert!(bits(&a) == bits(&b), "{integ:?}: 1 vs 2 threads differ");
+        assert!(bits(&a) == bits(&c), "{integ:?}: 1 vs 4 threads differ");
+    }
+}

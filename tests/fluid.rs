@@ -1,0 +1,143 @@
+//! Fluid forcing against hand calculations: terminal settling velocity,
+//! drag in the log-law flow, shielding limits.
+
+mod common;
+use bedload::config::{Config, IntegratorKind};
+use bedload::fluid::{shielding_factor, FluidForcing, LogLawFlow};
+use bedload::stepper::Stepper;
+use common::*;
+use glam::DVec3;
+
+/// Terminal velocity w solving (rho_s - rho_f) V g = 1/2 rho_f c_d(Re) A w^2.
+fn terminal_velocity(d: f64) -> f64 {
+    let (rho_s, rho_f, nu, g) = (2650.0, 1000.0, 1e-6, 9.81);
+    let v = std::f64::consts::PI / 6.0 * d.powi(3);
+    let a = std::f64::consts::PI / 4.0 * d * d;
+    let weight = (rho_s - rho_f) * v * g;
+    let drag = |w: f64| {
+        let re = w * d / nu;
+        let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
+        0.5 * rho_f * cd * a * w * w
+    };
+    let (mut lo, mut hi) = (1e-6, 10.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if drag(mid) > weight {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+#[test]
+fn sphere_settles_at_the_drag_law_terminal_velocity() {
+    for (d, integ) in [(D, IntegratorKind::Rk4), (3e-3, IntegratorKind::Verlet)] {
+        let mut c = still_water(dry(integ), true);
+        c.domain.gravity = [0.0, 0.0, -9.81];
+        c.time.dt = 2e-5;
+        let mut st = state(&[DVec3::new(0.05, 0.05, 10.0)], &[DVec3::ZERO], &[d]);
+        let mut s = Stepper::from_config(&c, &st);
+        s.drag_on = true;
+        s.init_forces(&mut st);
+        for _ in 0..100_000 {
+            s.step(&mut st); // 2 s
+        }
+        let w = terminal_velocity(d);
+        // about 0.57 m/s for 7.1 mm gravel, 0.34 m/s for 3 mm
+        let (lo, hi) = if d > 5e-3 { (0.55, 0.59) } else { (0.33, 0.36) };
+        assert!(w > lo && w < hi, "{w}");
+        assert!(
+            (-st.vel[0].z - w).abs() < 1e-6 * w,
+            "d = {d}: w = {} expected {w}",
+            -st.vel[0].z
+        );
+    }
+}
+
+#[test]
+fn drag_on_a_resting_sphere_in_the_log_law() {
+    let c = Config::preset("paper-3").unwrap();
+    let f = LogLawFlow::from_config(&c);
+    let d50: f64 = 7.1e-3;
+    // u_tau = sqrt(0.1044 * 1650 * 9.81 * 7.1e-3 / 1000) = 0.10951 m/s
+    let u_tau = (0.1044f64 * 1650.0 * 9.81 * 7.1e-3 / 1000.0).sqrt();
+    assert!((f.u_tau - u_tau).abs() < 1e-12 && (u_tau - 0.10951).abs() < 1e-4);
+    let z_bed: f64 = 0.036;
+    let z_zero = z_bed - 2.0 * d50;
+    let z0 = 3.5 * d50 / 30.0;
+    // sphere centre half a diameter above the bed surface
+    let z = z_bed + 0.5 * d50;
+    let uf = u_tau / 0.41 * ((z - z_zero + z0) / z0).ln();
+    // ln((2.5 d50 + 0.11667 d50) / 0.11667 d50) = ln(22.43) = 3.110 -> u_f = 0.8308 m/s
+    assert!((uf - 0.8308).abs() < 1e-3, "{uf}");
+    assert!((f.velocity(z, z_zero) - uf).abs() < 1e-12);
+    assert_eq!(f.velocity(z_zero - 1e-6, z_zero), 0.0);
+    assert_eq!(f.velocity(z_zero, z_zero), 0.0);
+    let re = uf * d50 / 1e-6;
+    let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
+    let fd = 0.5 * 1000.0 * cd * std::f64::consts::PI / 4.0 * d50 * d50 * uf * uf;
+    let got = f.force(DVec3::new(0.0, 0.0, z), DVec3::ZERO, d50, 1.0, z_zero);
+    assert!((got.x - fd).abs() < 1e-12 * fd.max(1.0) && got.y == 0.0 && got.z == 0.0);
+    // Re = 5899, c_d = 0.456: F = 6.235e-3 N, about twice the submerged weight
+    assert!((fd - 6.235e-3).abs() < 2e-6, "{fd}");
+    // a moving particle: relative velocity (S u_f - u_x, -u_y, -u_z)
+    let v = DVec3::new(0.3, 0.1, -0.05);
+    let s = 0.6;
+    let ur = DVec3::new(s * uf - 0.3, -0.1, 0.05);
+    let u = ur.length();
+    let re = u * d50 / 1e-6;
+    let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
+    let expect = 0.5 * 1000.0 * cd * std::f64::consts::PI / 4.0 * d50 * d50 * u * ur;
+    let got = f.force(DVec3::new(0.0, 0.0, z), v, d50, s, z_zero);
+    assert!((got - expect).length() < 1e-12 * expect.length());
+}
+
+#[test]
+fn shielding_factor_limits() {
+    // no protrusion: unshielded
+    assert_eq!(shielding_factor(0.01, 0.0), 1.0);
+    assert_eq!(shielding_factor(0.01, -0.002), 1.0);
+    // gap equal to the protrusion: fully shielded, erf(0) = 0
+    assert_eq!(shielding_factor(0.002, 0.002), 0.0);
+    // closer than the protrusion: clamped at 0
+    assert_eq!(shielding_factor(0.001, 0.002), 0.0);
+    // l_d = 6 h_p: erf(1) = 0.842701
+    assert!((shielding_factor(0.012, 0.002) - 0.842_700_79).abs() < 1e-8);
+    // far away: recovers the open flow
+    assert!((shielding_factor(1.0, 0.002) - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn shielded_sphere_feels_less_drag_in_a_run() {
+    // Two spheres on a fixed line; the upstream one protrudes: the downstream
+    // one's factor is erf((l_d - h_p)/(5 h_p)).
+    let mut c = Config::preset("paper-3").unwrap();
+    c.domain.gravity = [0.0; 3];
+    c.domain.wall = false;
+    c.flow.buoyancy = false;
+    c.domain.lx = 0.1;
+    c.domain.ly = 0.1;
+    let z = 0.05;
+    let hp = 2e-3;
+    let mut st = state(
+        &[
+            DVec3::new(0.03, 0.05, z + hp),
+            DVec3::new(0.03 + 1.5 * D, 0.05, z),
+        ],
+        &[DVec3::ZERO, DVec3::ZERO],
+        &[D, D],
+    );
+    let mut s = Stepper::from_config(&c, &st);
+    s.drag_on = true;
+    s.z_zero = 0.0;
+    s.init_forces(&mut st);
+    let expect = libm::erf((1.5 * D - hp) / (5.0 * hp));
+    assert!(
+        (s.shielding_factors()[1] - expect).abs() < 1e-12,
+        "{} vs {expect}",
+        s.shielding_factors()[1]
+    );
+    assert_eq!(s.shielding_factors()[0], 1.0);
+}
