@@ -230,7 +230,7 @@ fn guard(
         phase: phase.name().into(),
         what,
     };
-    if !stats.max_overlap.is_finite() || st.step % 100 == 0 {
+    if !stats.max_overlap.is_finite() || st.step.is_multiple_of(100) {
         if let Some(w) = check_finite(st) {
             return Err(blow(w));
         }
@@ -443,9 +443,7 @@ pub fn initial_state(cfg: &Config) -> Result<(State, String), InputError> {
             }
         }
         let mut st = setup::state_from_set(set, cfg.seed);
-        if !p.bed.is_empty() {
-            st.phase = Phase::Flow;
-        } else if !cfg.settle.enabled {
+        if !p.bed.is_empty() || !cfg.settle.enabled {
             st.phase = Phase::Flow;
         }
         Ok((st, path.clone()))
@@ -485,7 +483,7 @@ fn run_phases(
             stats = stepper.step(st);
             let t = st.phase_step as f64 * dt;
             guard(cfg, st, &stepper, &stats, Phase::Settle, t)?;
-            if st.phase_step % check_every == 0 {
+            if st.phase_step.is_multiple_of(check_every) {
                 let ke: f64 = (0..st.len())
                     .map(|i| {
                         let m = stepper.mass(i);
@@ -595,7 +593,7 @@ fn run_phases(
     let mut last_moving = 0;
     loop {
         let t = st.phase_step as f64 * dt;
-        if st.phase_step % out_every == 0 {
+        if st.phase_step.is_multiple_of(out_every) {
             let t0 = Instant::now();
             let row = series_row(cfg, st, &stepper, t, &stats, u_th);
             last_q = row.q_star;
@@ -618,7 +616,7 @@ fn run_phases(
             st.frames += 1;
             stepper.times.add(Stage::Output, t0.elapsed());
         }
-        if st.phase_step % 200 == 0 {
+        if st.phase_step.is_multiple_of(200) {
             obs.progress(&Progress {
                 phase: Phase::Flow,
                 phase_time: t,
@@ -636,7 +634,7 @@ fn run_phases(
         if st.phase_step >= total_steps {
             break;
         }
-        if fluid_on && st.phase_step % track_every == 0 && st.phase_step > 0 {
+        if fluid_on && st.phase_step.is_multiple_of(track_every) && st.phase_step > 0 {
             let t0 = Instant::now();
             let z_zero = stepper.z_zero;
             let fl = &stepper.fluid;
