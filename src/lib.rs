@@ -1,1 +1,3 @@
-pub fn x(){}
+pub fn x() {}
+pub mod analysis;
+pub mod npy;

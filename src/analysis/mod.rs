@@ -1,0 +1,33 @@
+//! Analysis of run directories (paper section 4; SPEC section 6).
+//!
+//! - [`stats`]: pure statistics on slices (moments, density histograms,
+//!   Gaussian and Laplace fits, goodness of fit, eq. 15 and eq. 18 fits,
+//!   Brownlie).
+//! - [`run`]: reading a run directory ([`RunData`], [`Manifest`]).
+//! - [`single`]: per-run analysis ([`analyze_run`], [`AnalysisParams`],
+//!   [`Summary`]) with the CSVs and Figs. 3a, 5, 6, 8.
+//! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
+//! - [`sweep`]: sweep specifications and planning.
+//! - [`vtk`]: ParaView export.
+//! - [`paper`]: the paper's runs, results and the published relations.
+//!
+//! See docs/analysis.md for every definition, default and output file.
+
+pub mod aggregate;
+pub mod paper;
+mod plot;
+mod png;
+pub mod run;
+pub mod single;
+pub mod stats;
+pub mod sweep;
+pub mod vtk;
+
+pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
+pub use run::{is_run_finished, run_status, Manifest, RunData};
+pub use single::{analyze_data, analyze_run, AnalysisParams, HeightRef, Summary};
+pub use sweep::{plan, RunRequest, SweepSpec};
+pub use vtk::{export_vtk, export_vtk_with, VtkExport};
+
+#[cfg(test)]
+mod tests;
