@@ -13,6 +13,10 @@
 //!
 //! See docs/analysis.md for every definition, default and output file.
 
+// `!(x > 0.0)` is used on purpose throughout: unlike `x <= 0.0` it also
+// rejects NaN.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod aggregate;
 pub mod paper;
 mod plot;

@@ -958,9 +958,9 @@ pub fn analyze_data(run: &RunData, params: &AnalysisParams) -> Result<Summary> {
     // q_star_series.csv
     let mut rm = Vec::with_capacity(run.frames());
     let (mut acc, mut cnt) = (0.0, 0usize);
-    for k in 0..run.frames() {
-        if run.time[k] >= t_start - 1e-6 * m.output_interval {
-            acc += q_star[k];
+    for (t, qk) in run.time.iter().zip(&q_star) {
+        if *t >= t_start - 1e-6 * m.output_interval {
+            acc += qk;
             cnt += 1;
             rm.push(acc / cnt as f64);
         } else {
@@ -1317,6 +1317,9 @@ fn fig8(
     .render(&out.join("fig8_entrainment"))
 }
 
+/// A circle (x, y, radius).
+type Circle3 = (f64, f64, f64);
+
 fn fig5(
     out: &Path,
     run: &RunData,
@@ -1380,7 +1383,7 @@ fn fig5(
         };
         // Draw in order, grouping consecutive runs of one class into series
         // (keeps the depth order while colouring by class).
-        let mut cur: Option<(usize, Vec<(f64, f64, f64)>)> = None;
+        let mut cur: Option<(usize, Vec<Circle3>)> = None;
         let mut labelled = [false; 3];
         let mut flush = |c: usize, v: Vec<(f64, f64, f64)>, panel: &mut Panel| {
             if labelled[c] {

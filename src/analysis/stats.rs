@@ -1018,8 +1018,11 @@ mod tests {
 
     /// Laplace samples by inverse CDF: 20000 samples, offset -0.7, scale 0.3.
     /// The sample median has standard error s/sqrt(n) = 0.0021 for a Laplace
-    /// law; the histogram least-squares offset is within 0.05 (a sixth of a
-    /// bin of width ~0.5).
+    /// law. The histogram fit also has a discretisation bias of up to a
+    /// fraction of a bin (the bin-centre densities are bin averages of a
+    /// cusp): with 40 bins (width 0.15) it is held to 0.02. (With the
+    /// paper's 10 bins, width ~0.6 = 2 s, this seed gives -0.80: a bias of a
+    /// sixth of a bin, documented in docs/analysis.md.)
     #[test]
     fn laplace_offset_from_samples() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
@@ -1030,9 +1033,9 @@ mod tests {
                 xe - s * u.signum() * (1.0 - 2.0 * u.abs()).max(1e-300).ln()
             })
             .collect();
-        let h = Histogram::density(&z, 10).unwrap();
+        let h = Histogram::density(&z, 40).unwrap();
         let f = fit_laplace_offset(&h.centres(), &h.density, s).unwrap();
-        assert!((f.offset - xe).abs() < 0.05, "offset {}", f.offset);
+        assert!((f.offset - xe).abs() < 0.02, "offset {}", f.offset);
         // The Gaussian fits this worse than the Laplace form.
         let g = fit_gaussian_histogram(&h, None).unwrap();
         assert!(f.goodness.rms < g.goodness.rms);
@@ -1047,11 +1050,14 @@ mod tests {
         assert_abs_diff_eq!(f.slope, 2.0, epsilon = 1e-14);
         assert_abs_diff_eq!(f.intercept, 1.0, epsilon = 1e-14);
         assert_abs_diff_eq!(f.se_slope.unwrap(), 0.0, epsilon = 1e-12);
-        // y = x + (+-1 alternating): slope 0.8 by hand (sxy = 4, sxx = 5)
+        // y = x + (+-1 alternating): by hand sxy = 3, sxx = 5, slope 0.6,
+        // intercept 1.5 - 0.6 * 1.5 = 0.6; residuals (0.4, -1.2, 1.2, -0.4),
+        // SSR = 3.2, s^2 = 1.6, se(slope) = sqrt(1.6 / 5).
         let y2 = [1.0, 0.0, 3.0, 2.0];
         let f2 = linear_fit(&x, &y2).unwrap();
-        assert_abs_diff_eq!(f2.slope, 0.8, epsilon = 1e-14);
-        assert_abs_diff_eq!(f2.intercept, 0.3, epsilon = 1e-14);
+        assert_abs_diff_eq!(f2.slope, 0.6, epsilon = 1e-14);
+        assert_abs_diff_eq!(f2.intercept, 0.6, epsilon = 1e-14);
+        assert_abs_diff_eq!(f2.se_slope.unwrap(), (1.6f64 / 5.0).sqrt(), epsilon = 1e-14);
     }
 
     #[test]
