@@ -29,7 +29,7 @@ pub mod vtk;
 
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
 pub use run::{is_run_finished, run_status, Manifest, RunData};
-pub use single::{analyze_data, analyze_run, AnalysisParams, HeightRef, Summary};
+pub use single::{analyze_data, analyze_data_to, analyze_run, AnalysisParams, HeightRef, Summary};
 pub use sweep::{plan, RunRequest, SweepSpec};
 pub use vtk::{export_vtk, export_vtk_with, VtkExport};
 

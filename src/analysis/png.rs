@@ -2,9 +2,9 @@
 //! without its `image` encoder, so the crate writes PNG itself).
 //!
 //! Rows use the PNG "Sub" filter, and the zlib stream is one fixed-Huffman
-//! deflate block whose only back-references are runs (distance 1). Plots
-//! are mostly flat colour, which the Sub filter turns into runs of zero
-//! bytes, so this compresses them well with no dependency.
+//! deflate block with greedy LZ77 matching (hash chains over a 32 KiB
+//! window). Plots are mostly flat colour, which the Sub filter turns into
+//! runs of zero bytes, so this compresses them well with no dependency.
 
 use std::io::Write;
 use std::path::Path;
@@ -66,36 +66,98 @@ const LEN_EXTRA: [u32; 29] = [
     0, 0, 0, 0, 0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3, 4, 4, 4, 4, 5, 5, 5, 5, 0,
 ];
 
-fn length(w: &mut BitWriter, len: u32) {
+const DIST_BASE: [u32; 30] = [
+    1, 2, 3, 4, 5, 7, 9, 13, 17, 25, 33, 49, 65, 97, 129, 193, 257, 385, 513, 769, 1025, 1537,
+    2049, 3073, 4097, 6145, 8193, 12289, 16385, 24577,
+];
+const DIST_EXTRA: [u32; 30] = [
+    0, 0, 0, 0, 1, 1, 2, 2, 3, 3, 4, 4, 5, 5, 6, 6, 7, 7, 8, 8, 9, 9, 10, 10, 11, 11, 12, 12, 13,
+    13,
+];
+
+/// Emit a back-reference of `len` (3..=258) bytes at distance `dist`
+/// (1..=32768).
+fn backref(w: &mut BitWriter, len: u32, dist: u32) {
     let i = LEN_BASE.iter().rposition(|&b| b <= len).unwrap_or(0);
     lit(w, 257 + i as u32);
     if LEN_EXTRA[i] > 0 {
         w.bits(len - LEN_BASE[i], LEN_EXTRA[i]);
     }
-    // distance 1: distance code 0, five bits, no extra bits
-    w.code(0, 5);
+    let d = DIST_BASE.iter().rposition(|&b| b <= dist).unwrap_or(0);
+    w.code(d as u32, 5);
+    if DIST_EXTRA[d] > 0 {
+        w.bits(dist - DIST_BASE[d], DIST_EXTRA[d]);
+    }
 }
 
+const WINDOW: usize = 32768;
+const HASH_BITS: u32 = 15;
+
+fn hash3(d: &[u8]) -> usize {
+    let v = (d[0] as u32) | ((d[1] as u32) << 8) | ((d[2] as u32) << 16);
+    (v.wrapping_mul(2_654_435_761) >> (32 - HASH_BITS)) as usize
+}
+
+/// One fixed-Huffman deflate block with greedy LZ77 matching: each position
+/// tries the previous byte (runs) and the last position with the same
+/// three-byte hash, up to 16 earlier positions along the hash chain.
 fn deflate_fixed(data: &[u8]) -> Vec<u8> {
     let mut w = BitWriter::new();
     w.bits(1, 1); // BFINAL
     w.bits(1, 2); // BTYPE = 01, fixed Huffman
+    let n = data.len();
+    let mut head = vec![usize::MAX; 1 << HASH_BITS];
+    let mut prev = vec![usize::MAX; n];
+    let match_len = |a: usize, b: usize| -> usize {
+        let max = 258.min(n - b);
+        let mut l = 0;
+        while l < max && data[a + l] == data[b + l] {
+            l += 1;
+        }
+        l
+    };
+    let mut insert = |pos: usize, head: &mut Vec<usize>, prev: &mut Vec<usize>| {
+        if pos + 3 <= n {
+            let h = hash3(&data[pos..]);
+            prev[pos] = head[h];
+            head[h] = pos;
+        }
+    };
     let mut i = 0;
-    while i < data.len() {
+    while i < n {
+        let mut best = (0usize, 0usize); // (len, dist)
         if i > 0 {
-            let prev = data[i - 1];
-            let mut run = 0;
-            while run < 258 && i + run < data.len() && data[i + run] == prev {
-                run += 1;
-            }
-            if run >= 3 {
-                length(&mut w, run as u32);
-                i += run;
-                continue;
+            let l = match_len(i - 1, i);
+            if l >= 3 {
+                best = (l, 1);
             }
         }
-        lit(&mut w, data[i] as u32);
-        i += 1;
+        if i + 3 <= n && best.0 < 258 {
+            let mut cand = head[hash3(&data[i..])];
+            let mut tries = 0;
+            while cand != usize::MAX && i - cand <= WINDOW && tries < 16 {
+                let l = match_len(cand, i);
+                if l > best.0 {
+                    best = (l, i - cand);
+                    if l == 258 {
+                        break;
+                    }
+                }
+                cand = prev[cand];
+                tries += 1;
+            }
+        }
+        if best.0 >= 3 {
+            backref(&mut w, best.0 as u32, best.1 as u32);
+            for p in i..i + best.0 {
+                insert(p, &mut head, &mut prev);
+            }
+            i += best.0;
+        } else {
+            lit(&mut w, data[i] as u32);
+            insert(i, &mut head, &mut prev);
+            i += 1;
+        }
     }
     lit(&mut w, 256);
     w.finish()
@@ -178,9 +240,9 @@ pub fn write_rgb(path: &Path, rgb: &[u8], w: u32, h: u32) -> std::io::Result<()>
 mod tests {
     use super::*;
 
-    /// A minimal inflater for fixed-Huffman blocks with distance-1 matches,
-    /// enough to check that the encoder round-trips.
-    fn inflate_fixed_runs(z: &[u8]) -> Vec<u8> {
+    /// A minimal inflater for one fixed-Huffman block, enough to check that
+    /// the encoder round-trips.
+    fn inflate_fixed(z: &[u8]) -> Vec<u8> {
         let data = &z[2..z.len() - 4];
         let mut pos = 0usize;
         let bit = |pos: &mut usize| -> u32 {
@@ -229,14 +291,14 @@ mod tests {
             } else {
                 let i = (sym - 257) as usize;
                 let l = LEN_BASE[i] + bits(&mut pos, LEN_EXTRA[i]);
-                let mut d = 0;
+                let mut d = 0usize;
                 for _ in 0..5 {
-                    d = (d << 1) | bit(&mut pos);
+                    d = (d << 1) | bit(&mut pos) as usize;
                 }
-                assert_eq!(d, 0, "only distance 1 is emitted");
+                let dist = (DIST_BASE[d] + bits(&mut pos, DIST_EXTRA[d])) as usize;
                 for _ in 0..l {
-                    let last = *out.last().unwrap();
-                    out.push(last);
+                    let c = out[out.len() - dist];
+                    out.push(c);
                 }
             }
         }
@@ -249,17 +311,24 @@ mod tests {
         assert_eq!(crc32(b"IEND"), 0xAE42_6082);
         // Adler-32 of "Wikipedia" is 0x11E60398
         assert_eq!(adler32(b"Wikipedia"), 0x11E6_0398);
-        let (w, h) = (37u32, 5u32);
+        // flat areas, a repeated pattern (long-distance matches) and noise
+        let (w, h) = (301u32, 40u32);
         let mut rgb = vec![255u8; (3 * w * h) as usize];
-        for (i, v) in rgb.iter_mut().enumerate().step_by(7) {
-            *v = (i % 251) as u8;
+        let mut state = 12345u32;
+        for (i, v) in rgb.iter_mut().enumerate() {
+            if i % 97 < 20 {
+                *v = (i % 13) as u8;
+            } else if i % 1001 < 30 {
+                state = state.wrapping_mul(1_103_515_245).wrapping_add(12345);
+                *v = (state >> 16) as u8;
+            }
         }
         let png = encode_rgb(&rgb, w, h);
         assert_eq!(&png[..8], b"\x89PNG\r\n\x1a\n");
         // IDAT payload starts after signature (8) + IHDR chunk (25) + len/type (8)
         let idat_len = u32::from_be_bytes(png[33..37].try_into().unwrap()) as usize;
         let z = &png[41..41 + idat_len];
-        let raw = inflate_fixed_runs(z);
+        let raw = inflate_fixed(z);
         assert_eq!(adler32(&raw).to_be_bytes(), z[z.len() - 4..]);
         // undo the Sub filter
         let stride = 3 * w as usize;

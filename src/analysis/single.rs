@@ -264,9 +264,13 @@ impl Summary {
         serde_json::from_str(&t).with_context(|| format!("{}: not a summary", path.display()))
     }
 
+    /// Read `run_dir/analysis/summary.json` (written by [`analyze_run`]).
+    pub fn load_run(run_dir: &Path) -> Result<Summary> {
+        Summary::load(&run_dir.join("analysis").join("summary.json"))
+    }
+
     /// A one-screen human summary.
     pub fn to_text(&self) -> String {
-        let d50 = self.run.d50;
         let o = |v: Option<f64>, p: usize| v.map_or("n/a".to_string(), |x| format!("{x:.p$}"));
         let mut s = String::new();
         let _ = writeln!(s, "run {}  (status {})", self.run_dir, self.status);
@@ -331,7 +335,6 @@ impl Summary {
                 row.run, row.q_star, row.eta_mm, row.s_eta_hat, row.z_e_hat, row.s_e_hat
             );
         }
-        let _ = d50;
         for w in &self.warnings {
             let _ = writeln!(s, "  warning: {w}");
         }
@@ -667,6 +670,13 @@ pub fn analyze_run(dir: &Path, params: &AnalysisParams) -> Result<Summary> {
 
 /// [`analyze_run`] on data already in memory (writes to `run.dir/analysis`).
 pub fn analyze_data(run: &RunData, params: &AnalysisParams) -> Result<Summary> {
+    analyze_data_to(run, params, &run.dir.join("analysis"))
+}
+
+/// [`analyze_run`] on data in memory, writing the outputs into `out` (e.g.
+/// when the run directory is read-only). `Summary::files` are relative to
+/// the run directory when `out` lies inside it, else absolute.
+pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Result<Summary> {
     let m = &run.manifest;
     let d50 = m.d50_nominal;
     let mut warnings = Vec::new();
@@ -951,7 +961,7 @@ pub fn analyze_data(run: &RunData, params: &AnalysisParams) -> Result<Summary> {
     };
 
     // --- files
-    let out = run.dir.join("analysis");
+    let out = out.to_path_buf();
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut files: Vec<PathBuf> = Vec::new();
 
@@ -1133,8 +1143,10 @@ pub fn analyze_data(run: &RunData, params: &AnalysisParams) -> Result<Summary> {
         .iter()
         .map(|p| p.strip_prefix(&run.dir).unwrap_or(p).display().to_string())
         .collect();
-    summary.files.push("analysis/summary.json".into());
     let p = out.join("summary.json");
+    summary
+        .files
+        .push(p.strip_prefix(&run.dir).unwrap_or(&p).display().to_string());
     let json = serde_json::to_string_pretty(&summary)?;
     std::fs::write(&p, json).with_context(|| format!("cannot write {}", p.display()))?;
     Ok(summary)

@@ -437,6 +437,8 @@ fn end_to_end_synthetic_run() {
     // (serde_json parses floats to within an ulp, so compare with tolerance)
     let back = Summary::load(&dir.join("analysis/summary.json")).unwrap();
     assert_eq!(back.files, s.files);
+    assert!(s.files.contains(&"analysis/summary.json".to_string()));
+    assert_eq!(Summary::load_run(&dir).unwrap().files, s.files);
     assert_eq!(back.entrainment.events, s.entrainment.events);
     assert_abs_diff_eq!(back.bed.eta, s.bed.eta, epsilon = 1e-15);
     assert_abs_diff_eq!(
@@ -472,6 +474,15 @@ fn end_to_end_synthetic_run() {
     assert_eq!(flags.len(), N);
     assert_eq!(flags.iter().filter(|f| **f == "1").count(), 15);
     assert!(flags[N - 15..].iter().all(|f| *f == "1"));
+    let v2 = export_vtk_with(
+        &dir,
+        &tmp.path().join("vtk2"),
+        &AnalysisParams::default(),
+        7,
+    )
+    .unwrap();
+    assert_eq!(v2.frames.len(), 9); // frames 0, 7, ..., 56
+    assert!(v2.frames[8].ends_with("frame_00056.vtp"));
     if std::env::var_os("BEDLOAD_KEEP_TEST_OUTPUT").is_some() {
         eprintln!("kept {}", tmp.keep().display());
     }

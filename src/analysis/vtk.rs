@@ -22,12 +22,16 @@ pub struct VtkExport {
     pub u_th: f64,
 }
 
-/// [`export_vtk_with`] with the default analysis parameters (for u_th).
+/// [`export_vtk_with`] with the default analysis parameters (for u_th) and
+/// every frame.
 pub fn export_vtk(run_dir: &Path, out_dir: &Path) -> Result<VtkExport> {
-    export_vtk_with(run_dir, out_dir, &AnalysisParams::default())
+    export_vtk_with(run_dir, out_dir, &AnalysisParams::default(), 1)
 }
 
-/// Write `out_dir/frame_NNNNN.vtp` for every frame and `out_dir/run.pvd`.
+/// Write `out_dir/frame_NNNNN.vtp` for every `every`-th frame (NNNNN is the
+/// frame index; `every` = 0 is taken as 1) and `out_dir/run.pvd`. ASCII
+/// files are large (about 200 bytes per particle per frame), so a stride
+/// helps for long runs.
 /// Points are the particle centres (m, wrapped into the box); point data:
 /// `radius` (m), `diameter` (m), `velocity` (m/s), `angular_velocity`
 /// (rad/s, zero if `omega.npy` is absent), `fixed` (0/1), `moving` (0/1:
@@ -38,6 +42,7 @@ pub fn export_vtk_with(
     run_dir: &Path,
     out_dir: &Path,
     params: &AnalysisParams,
+    every: usize,
 ) -> Result<VtkExport> {
     let run = RunData::load(run_dir)?;
     let omega_path = run_dir.join("snapshots").join("omega.npy");
@@ -74,7 +79,7 @@ pub fn export_vtk_with(
     let mut pvd = String::from(
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\" byte_order=\"LittleEndian\">\n  <Collection>\n",
     );
-    for k in 0..run.frames() {
+    for k in (0..run.frames()).step_by(every.max(1)) {
         let mut s = String::with_capacity(n * 160 + 2048);
         let _ = write!(
             s,
