@@ -116,7 +116,7 @@ fn deflate_fixed(data: &[u8]) -> Vec<u8> {
         }
         l
     };
-    let mut insert = |pos: usize, head: &mut Vec<usize>, prev: &mut Vec<usize>| {
+    let insert = |pos: usize, head: &mut [usize], prev: &mut [usize]| {
         if pos + 3 <= n {
             let h = hash3(&data[pos..]);
             prev[pos] = head[h];
