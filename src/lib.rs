@@ -14,6 +14,7 @@
 //! The library never prints; it logs through `tracing` and reports progress
 //! through [`run::Observer`].
 
+pub mod analysis;
 pub mod config;
 pub mod contact;
 pub mod error;
