@@ -85,6 +85,17 @@ pub fn run(a: BenchArgs) -> Result<()> {
                     for _ in 0..200 {
                         stp.step(&mut st);
                     }
+                    let stats = stp.step(&mut st);
+                    tracing::info!(
+                        pairs = stp.nl.pairs.len(),
+                        contacts = stats.contacts,
+                        "neighbour list"
+                    );
+                    eprintln!(
+                        "  {} candidate pairs, {} contacts",
+                        stp.nl.pairs.len(),
+                        stats.contacts
+                    );
                     let mut rates = vec![];
                     let mut times = vec![];
                     let mut builds = 0;

@@ -97,15 +97,17 @@ pub struct ContactForce {
 /// A contact sub-model. The contact loop is generic over it (static
 /// dispatch). The default is [`HertzMindlin`].
 pub trait ContactModel: Sync + Send {
-    /// Force for overlap `delta` (m) along unit normal `n`, relative contact
-    /// velocity `v_rel` (m/s, of i with respect to j) and tangential spring
-    /// `spring` (m, already in the tangent plane).
+    /// Force for overlap `delta` (m) along unit normal `n`, normal relative
+    /// velocity `vn = v_rel . n` (m/s, of i with respect to j at the contact
+    /// point; negative when approaching), tangential relative velocity `vt`
+    /// (m/s) and tangential spring `spring` (m, already in the tangent plane).
     fn force(
         &self,
         c: &PairCoeffs,
         delta: f64,
         n: DVec3,
-        v_rel: DVec3,
+        vn: f64,
+        vt: DVec3,
         spring: DVec3,
     ) -> ContactForce;
 }
@@ -126,18 +128,17 @@ impl ContactModel for HertzMindlin {
         c: &PairCoeffs,
         delta: f64,
         n: DVec3,
-        v_rel: DVec3,
+        vn: f64,
+        vt: DVec3,
         spring: DVec3,
     ) -> ContactForce {
         let sd = delta.sqrt();
         let qd = sd.sqrt();
-        let vn = v_rel.dot(n);
         // d(delta)/dt = -vn
         let mut fn_mag = c.kn * delta * sd - c.en * qd * vn;
         if self.no_attraction && fn_mag < 0.0 {
             fn_mag = 0.0;
         }
-        let vt = v_rel - vn * n;
         let kt = c.kt * sd;
         let et = c.et * qd;
         let mut ft = -kt * spring - et * vt;

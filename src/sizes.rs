@@ -41,6 +41,9 @@ pub fn draw_diameters(s: &Size, n: usize, rng: &mut Pcg64) -> Vec<f64> {
         SizeDistribution::Lognormal => {
             let dm = number_median(s);
             let ls = s.sigma_g.ln();
+            if s.truncation == 0.0 {
+                return vec![dm; n];
+            }
             (0..n)
                 .map(|_| loop {
                     let z = standard_normal(rng);
@@ -66,7 +69,7 @@ pub fn volume_d50(diameters: &[f64]) -> f64 {
     for (k, x) in d.iter().enumerate() {
         let v = x * x * x;
         if acc + v >= 0.5 * total {
-            // interpolate in ln d between neighbours
+            // interpolate linearly between neighbours
             let f = (0.5 * total - acc) / v;
             let prev = if k > 0 { d[k - 1] } else { *x };
             return prev + f * (x - prev);

@@ -650,10 +650,11 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     return (0, 0.0);
                 }
                 let dist = r2.sqrt();
-                let n = d / dist;
+                let n = d * (1.0 / dist);
                 let delta = rs - dist;
                 let v_rel = vel[i] - vel[j] - (ri * omega[i] + rj * omega[j]).cross(n);
-                let vt = v_rel - v_rel.dot(n) * n;
+                let vn = v_rel.dot(n);
+                let vt = v_rel - vn * n;
                 let s_in = match mode {
                     SpringMode::Verlet(dt) => rotate_into_plane(p.spring, n) + dt * vt,
                     SpringMode::Rk4First => rotate_into_plane(p.spring, n),
@@ -662,7 +663,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                         rotate_into_plane(p.spring + hh * prev, n)
                     }
                 };
-                let cf = contact.force(&p.coeffs, delta, n, v_rel, s_in);
+                let cf = contact.force(&p.coeffs, delta, n, vn, vt, s_in);
                 match mode {
                     SpringMode::Verlet(_) | SpringMode::Rk4First => p.spring = cf.spring,
                     SpringMode::Rk4Stage(..) => {}
@@ -745,7 +746,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     if delta > 0.0 {
                         let n = DVec3::Z;
                         let v_rel = vel[k] - (r * omega[k]).cross(n);
-                        let vt = v_rel - v_rel.dot(n) * n;
+                        let vn = v_rel.z;
+                        let vt = DVec3::new(v_rel.x, v_rel.y, 0.0);
                         let s_in = match mode {
                             SpringMode::Verlet(dt) => rotate_into_plane(*ws, n) + dt * vt,
                             SpringMode::Rk4First => rotate_into_plane(*ws, n),
@@ -753,7 +755,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                                 rotate_into_plane(*ws + hh * rw.vt_prev, n)
                             }
                         };
-                        let cf = contact.force(&props.wall[k], delta, n, v_rel, s_in);
+                        let cf = contact.force(&props.wall[k], delta, n, vn, vt, s_in);
                         match mode {
                             SpringMode::Verlet(_) => *ws = cf.spring,
                             SpringMode::Rk4First => {
