@@ -1,0 +1,57 @@
+//! The standard settled bed: 3000 grains, fill, settle, roughen.
+
+use bedload::config::Config;
+use bedload::run::{self, RunOptions, Silent};
+use bedload::setup::read_particle_csv;
+
+#[test]
+fn settled_3000_grain_bed_has_plausible_packing_and_height() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = Config::load("demo", &["time.spinup=0".into(), "time.duration=0".into()]).unwrap();
+    let s = run::run(&cfg, dir.path(), &RunOptions::default(), &mut Silent).unwrap();
+    let bed = read_particle_csv(&dir.path().join("bed.csv")).unwrap();
+    assert_eq!(bed.pos.len(), 3000);
+    // at rest: the settle criterion
+    let ke: f64 = (0..3000)
+        .map(|i| {
+            0.5 * 2650.0 * std::f64::consts::PI / 6.0
+                * bed.diameter[i].powi(3)
+                * bed.vel[i].length_squared()
+        })
+        .sum();
+    assert!(ke / 3000.0 < 2e-9, "{ke}");
+    // one roughness layer on the wall: the wall area over a grain's
+    // footprint (0.02975 m^2 / (pi/4 d50^2) = 751) times a monolayer
+    // coverage of 0.5-0.9
+    let fixed = bed.fixed.iter().filter(|&&f| f).count();
+    assert!((375..=680).contains(&fixed), "{fixed} fixed grains");
+    // solid fraction of the bulk (from 1 d50 above the wall to 1.5 d50 below
+    // the highest tops, so about 1 d50 below the mean surface): random packing
+    // of near-monodisperse spheres, 0.55-0.66
+    let d50 = 7.1e-3;
+    let (z0, z1) = (d50, s.z_bed - 1.5 * d50);
+    assert!(z1 - z0 > 1.5 * d50, "bed too thin: z_bed = {}", s.z_bed);
+    // volume of each sphere inside the slab (spherical caps)
+    let cap = |r: f64, h: f64| std::f64::consts::PI * h * h * (3.0 * r - h) / 3.0;
+    let vol_in = |z: f64, r: f64| {
+        let part_below = |zc: f64| {
+            // volume of the sphere below height zc
+            let h = (zc - (z - r)).clamp(0.0, 2.0 * r);
+            if h <= r {
+                cap(r, h)
+            } else {
+                4.0 / 3.0 * std::f64::consts::PI * r.powi(3) - cap(r, 2.0 * r - h)
+            }
+        };
+        part_below(z1) - part_below(z0)
+    };
+    let solid: f64 = (0..3000)
+        .map(|i| vol_in(bed.pos[i].z, 0.5 * bed.diameter[i]))
+        .sum();
+    let phi = solid / (0.350 * 0.085 * (z1 - z0));
+    assert!((0.55..=0.66).contains(&phi), "solid fraction {phi}");
+    // thickness: solid volume / (phi * area) = 27 mm of packed grains, plus the
+    // rough surface: the tracker's bed level (mean of 5 bin maxima) is
+    // 28-38 mm (the paper's bed is about 36 mm thick, 5 d50)
+    assert!(s.z_bed > 0.028 && s.z_bed < 0.038, "z_bed = {}", s.z_bed);
+}
