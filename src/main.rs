@@ -13,6 +13,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 mod bench;
+mod commands;
 
 #[derive(Parser)]
 #[command(
@@ -61,6 +62,15 @@ enum Cmd {
     },
     /// Benchmark the stepper on a settled bed (particle-steps per second, time per stage).
     Bench(bench::BenchArgs),
+    /// Analyse a run directory: the paper's statistics (q*, bed surface, entrainment) and figures.
+    Analyze(commands::AnalyzeArgs),
+    /// Run a set of runs (e.g. the paper's Table 2) on one bed, analyse them and compare with the paper.
+    Sweep(commands::SweepArgs),
+    /// Export a run's snapshots for other tools.
+    Export {
+        #[command(subcommand)]
+        what: commands::ExportCmd,
+    },
 }
 
 struct Bar {
@@ -197,6 +207,9 @@ fn main() {
             .map(|c| print!("{}", c.to_commented_toml()))
             .map_err(Into::into),
         Cmd::Bench(args) => bench::run(args),
+        Cmd::Analyze(args) => commands::analyze(args),
+        Cmd::Sweep(args) => commands::sweep(args),
+        Cmd::Export { what } => commands::export(what),
     };
     if let Err(e) = res {
         eprintln!("error: {e:#}");
@@ -225,6 +238,7 @@ fn cmd_run(
         threads,
         command: std::env::args().collect::<Vec<_>>().join(" "),
         stop: Some(stop),
+        scale_note: None,
     };
     if !quiet {
         eprintln!(

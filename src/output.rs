@@ -277,6 +277,10 @@ pub struct Manifest {
     pub command: String,
     /// Where this run's bed came from.
     pub bed_source: String,
+    /// Set when the run was scaled down from its config (e.g. by
+    /// `bedload sweep --scale-run`); the analysis marks every output with it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scale_note: Option<String>,
 }
 
 impl Manifest {

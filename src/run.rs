@@ -57,6 +57,8 @@ pub struct RunOptions {
     pub command: String,
     /// Set to stop the run (Ctrl-C).
     pub stop: Option<Arc<AtomicBool>>,
+    /// Recorded as the manifest's `scale_note` (a scaled-down run).
+    pub scale_note: Option<String>,
 }
 
 /// What a finished run reports.
@@ -331,6 +333,7 @@ pub fn run(
         wall_seconds: 0.0,
         command: opts.command.clone(),
         bed_source,
+        scale_note: opts.scale_note.clone(),
     };
     manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
     let t_wall = Instant::now();

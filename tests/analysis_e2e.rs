@@ -1,0 +1,337 @@
+//! End to end through the binary: a tiny real run, `bedload analyze`,
+//! `bedload export vtk`, a scaled two-run sweep on one bed (and its resume),
+//! and bad input (exit code 2, a message naming the problem).
+
+use std::path::Path;
+use std::process::Command;
+
+fn bedload(args: &[&str], cwd: &Path) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_bedload"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
+
+/// ~300 particles in a small box, Verlet, 0.15 s of flow at tau* = 0.2.
+const TINY: &str = r#"
+version = 1
+name = "tiny"
+seed = 7
+[domain]
+lx = 0.06
+ly = 0.04
+[particles]
+n = 300
+[flow]
+tau_star = 0.2
+[time]
+integrator = "verlet"
+spinup = 0.05
+duration = 0.1
+output_interval = 0.01
+[settle]
+min_time = 0.1
+max_time = 2.0
+ke_threshold = 1e-8
+[output]
+precision = "f64"
+"#;
+
+fn json(p: &Path) -> serde_json::Value {
+    let t = std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+    serde_json::from_str(&t).unwrap()
+}
+
+/// (time, q_star) rows of series.csv.
+fn series(p: &Path) -> Vec<(f64, f64)> {
+    let t = std::fs::read_to_string(p).unwrap();
+    let mut lines = t.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let it = head.iter().position(|c| *c == "time").unwrap();
+    let iq = head.iter().position(|c| *c == "q_star").unwrap();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[it].parse().unwrap(), f[iq].parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn run_analyze_and_export_vtk() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
+    let (code, _, err) = bedload(
+        &[
+            "run",
+            "tiny.toml",
+            "--out",
+            "run",
+            "--threads",
+            "1",
+            "--quiet",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "run failed: {err}");
+    let run = d.join("run");
+
+    // analyze (the 0.5 s entrainment look-ahead does not fit in 0.15 s)
+    let (code, out, err) = bedload(&["analyze", "run", "--entrain-dt", "0.03"], d);
+    assert_eq!(code, 0, "analyze failed: {err}");
+    assert!(out.contains("q*_T"), "{out}");
+    assert!(out.contains("summary.json"), "{out}");
+    let s = json(&run.join("analysis/summary.json"));
+    let q_t = s["transport"]["q_star_mean"].as_f64().unwrap();
+    let n_frames = s["transport"]["n_frames"].as_u64().unwrap() as usize;
+    // eq. 14 recomputed from series.csv over [t_s, t_s + T]
+    let rows = series(&run.join("series.csv"));
+    let (ts, tt, dt_out) = (0.05, 0.1, 0.01);
+    let eps = 1e-6 * dt_out;
+    let win: Vec<f64> = rows
+        .iter()
+        .filter(|(t, _)| *t >= ts - eps && *t <= ts + tt + eps)
+        .map(|r| r.1)
+        .collect();
+    assert_eq!(win.len(), 11, "frames in the window");
+    assert_eq!(n_frames, win.len());
+    let mean = win.iter().sum::<f64>() / win.len() as f64;
+    let scale = rows.iter().map(|r| r.1.abs()).fold(0.0, f64::max);
+    assert!(scale > 0.0, "no transport at all at tau* = 0.2");
+    // series.csv holds 7 significant digits
+    assert!(
+        (q_t - mean).abs() <= 1e-5 * scale + 1e-12,
+        "q*_T {q_t} vs mean of series.csv {mean}"
+    );
+    assert_eq!(s["params"]["entrain_dt"].as_f64(), Some(0.03));
+    for f in [
+        "fig3a_q_star",
+        "fig5_frame",
+        "fig6_bed_heights",
+        "fig8_entrainment",
+    ] {
+        for ext in ["png", "svg"] {
+            let p = run.join("analysis").join(format!("{f}.{ext}"));
+            let len = std::fs::metadata(&p).map(|m| m.len()).unwrap_or(0);
+            assert!(len > 100, "{} missing or empty", p.display());
+        }
+    }
+    let png = std::fs::read(run.join("analysis/fig3a_q_star.png")).unwrap();
+    assert_eq!(&png[1..4], b"PNG");
+
+    // every analysis parameter is accepted
+    let (code, _, err) = bedload(
+        &[
+            "analyze",
+            "run",
+            "--t-start",
+            "0.02",
+            "--window",
+            "0.1",
+            "--a-u",
+            "4",
+            "--tau-c-star",
+            "0.05",
+            "--column-d50",
+            "3",
+            "--bins",
+            "6",
+            "--entrain-dt",
+            "0.02",
+            "--height",
+            "centre",
+            "--frame-time",
+            "0.1",
+            "--no-figures",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let s = json(&run.join("analysis/summary.json"));
+    assert_eq!(s["params"]["bins"].as_u64(), Some(6));
+    assert_eq!(s["params"]["height_ref"].as_str(), Some("centre"));
+    assert_eq!(s["params"]["t_start"].as_f64(), Some(0.02));
+
+    // export vtk: one .vtp per frame, listed in the .pvd
+    let (code, out, err) = bedload(&["export", "vtk", "run", "--out", "vtk"], d);
+    assert_eq!(code, 0, "export failed: {err}");
+    assert!(out.contains("run.pvd"), "{out}");
+    let frames = rows.len();
+    let mut vtp: Vec<String> = std::fs::read_dir(d.join("vtk"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".vtp"))
+        .collect();
+    vtp.sort();
+    assert_eq!(vtp.len(), frames);
+    let pvd = std::fs::read_to_string(d.join("vtk/run.pvd")).unwrap();
+    assert_eq!(pvd.matches("<DataSet").count(), frames);
+    for f in &vtp {
+        assert!(pvd.contains(f.as_str()), "{f} not in run.pvd");
+    }
+    // with a stride
+    let (code, _, err) = bedload(
+        &["export", "vtk", "run", "--out", "vtk3", "--every", "3"],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    let n3 = std::fs::read_dir(d.join("vtk3"))
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .file_name()
+                .to_string_lossy()
+                .ends_with(".vtp")
+        })
+        .count();
+    assert_eq!(n3, frames.div_ceil(3));
+}
+
+#[test]
+fn scaled_sweep_on_one_bed_and_resume() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(d.join("tiny.toml"), TINY).unwrap();
+    std::fs::write(
+        d.join("mini.toml"),
+        r#"
+version = 1
+name = "mini"
+base = "tiny.toml"
+[[run]]
+label = "hi"
+set = { "flow.tau_star" = 0.2 }
+[[run]]
+label = "lo"
+set = { "flow.tau_star" = 0.15 }
+"#,
+    )
+    .unwrap();
+    let args = [
+        "sweep",
+        "mini.toml",
+        "--out",
+        "sw",
+        "--scale-run",
+        "0.5",
+        "--threads",
+        "1",
+        "--entrain-dt",
+        "0.02",
+    ];
+    let (code, out, err) = bedload(&args, d);
+    assert_eq!(code, 0, "sweep failed: {err}\n{out}");
+    let sw = d.join("sw");
+    for l in ["hi", "lo"] {
+        let m = json(&sw.join(l).join("manifest.json"));
+        assert_eq!(m["status"].as_str(), Some("finished"), "{l}");
+        let note = m["scale_note"].as_str().unwrap_or_default();
+        assert!(note.contains("x 0.5"), "{l}: scale_note {note:?}");
+        assert!((m["duration"].as_f64().unwrap() - 0.05).abs() < 1e-12);
+        assert!((m["spinup"].as_f64().unwrap() - 0.025).abs() < 1e-12);
+        let s = json(&sw.join(l).join("analysis/summary.json"));
+        assert!(s["scale_note"]
+            .as_str()
+            .unwrap_or_default()
+            .contains("x 0.5"));
+    }
+    // one bed: `hi` settled, `lo` started from its bed.csv
+    let lo = json(&sw.join("lo/manifest.json"));
+    let src = lo["bed_source"].as_str().unwrap();
+    assert!(src.ends_with("hi/bed.csv"), "bed_source {src}");
+    assert!(lo["settle_time"].is_null());
+    assert!(json(&sw.join("hi/manifest.json"))["settle_time"].is_f64());
+    // marked as scaled in the tables and the aggregate
+    let t3 = std::fs::read_to_string(sw.join("table3.md")).unwrap();
+    assert!(t3.contains("SCALED"), "{t3}");
+    let t3c = std::fs::read_to_string(sw.join("table3.csv")).unwrap();
+    assert!(t3c.contains("scaled run"), "{t3c}");
+    assert!(std::fs::read_to_string(sw.join("table4.md"))
+        .unwrap()
+        .contains("SCALED"));
+    assert!(sw.join("fig4b_q_vs_tau.png").is_file());
+    assert!(err.contains("started") && err.contains("q*"), "{err}");
+
+    // a second invocation redoes nothing
+    let started = |l: &str| json(&sw.join(l).join("manifest.json"))["started"].clone();
+    let before = (started("hi"), started("lo"));
+    let (code, out, err) = bedload(&args, d);
+    assert_eq!(code, 0, "second sweep failed: {err}\n{out}");
+    assert_eq!((started("hi"), started("lo")), before);
+    assert!(!err.contains("started ("), "a run was redone: {err}");
+    assert!(err.contains("already finished"), "{err}");
+
+    // an unfinished run is redone from scratch, from the shared bed
+    let mp = sw.join("lo/manifest.json");
+    let m = std::fs::read_to_string(&mp).unwrap();
+    std::fs::write(
+        &mp,
+        m.replace("\"status\": \"finished\"", "\"status\": \"interrupted\""),
+    )
+    .unwrap();
+    let (code, out, err) = bedload(&args, d);
+    assert_eq!(code, 0, "resume failed: {err}\n{out}");
+    assert_eq!(started("hi"), before.0);
+    assert_eq!(
+        json(&mp)["status"].as_str(),
+        Some("finished"),
+        "lo not redone"
+    );
+    assert!(err.contains("run lo: started"), "{err}");
+}
+
+#[test]
+fn bad_input_exits_2_naming_the_problem() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(
+        d.join("badkey.toml"),
+        "version = 1\nname = 'x'\nbase = 'demo'\nbogus_key = 3\n[[run]]\nlabel = 'a'\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("badset.toml"),
+        "version = 1\nname = 'x'\nbase = 'demo'\n[[run]]\nlabel = 'a'\nset = { 'flow.tau_starr' = 0.1 }\n",
+    )
+    .unwrap();
+    std::fs::write(
+        d.join("ok.toml"),
+        "version = 1\nname = 'x'\nbase = 'demo'\n[[run]]\nlabel = 'a'\n",
+    )
+    .unwrap();
+    std::fs::create_dir(d.join("empty")).unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["analyze", "nothere"], "nothere"),
+        (&["analyze", "empty"], "manifest.json"),
+        (&["analyze", "empty", "--bins", "0"], "--bins"),
+        (&["export", "vtk", "nothere"], "nothere"),
+        (&["export", "vtk", "empty", "--every", "0"], "every"),
+        (&["sweep", "badkey.toml"], "bogus_key"),
+        (&["sweep", "badset.toml"], "tau_starr"),
+        (&["sweep", "missing.toml"], "missing.toml"),
+        (&["sweep", "--preset", "papers"], "papers"),
+        (&["sweep", "ok.toml", "--scale-run", "0"], "--scale-run"),
+        (&["sweep", "ok.toml", "--scale-run", "1.5"], "--scale-run"),
+        (&["sweep", "ok.toml", "--jobs", "0"], "--jobs"),
+        (&["sweep"], "required"),
+    ];
+    for (args, needle) in cases {
+        let (code, _, err) = bedload(args, d);
+        assert_eq!(code, 2, "case {args:?}: exit {code}, stderr: {err}");
+        assert!(
+            err.contains(needle),
+            "case {args:?}: `{needle}` not in: {err}"
+        );
+        assert!(!err.contains("panicked"), "{err}");
+    }
+    // nothing was created by the rejected sweeps
+    assert!(!d.join("runs").exists());
+}
