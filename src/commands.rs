@@ -466,15 +466,16 @@ fn plan_tasks(
     // The paper runs every stress on one bed: runs whose bed would be the
     // same (same particles, box, seed, settling) share the first one's.
     let mut owner: BTreeMap<String, usize> = BTreeMap::new();
-    for i in 0..tasks.len() {
-        let c = &tasks[i].cfg;
+    for (i, t) in tasks.iter_mut().enumerate() {
+        let c = &t.cfg;
         if !(c.particles.bed.is_empty() && c.particles.initial.is_empty() && c.settle.enabled) {
             continue;
         }
-        match owner.get(&bed_key(c)) {
-            Some(&o) => tasks[i].bed_from = Some(o),
+        let key = bed_key(c);
+        match owner.get(&key) {
+            Some(&o) => t.bed_from = Some(o),
             None => {
-                owner.insert(bed_key(c), i);
+                owner.insert(key, i);
             }
         }
     }
@@ -549,7 +550,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let jobs = a.jobs.min(to_run).max(1);
     let per_run = (total_threads / jobs).max(1);
     eprintln!(
-        "bedload sweep `{}`: {n} runs ({} finished, {to_run} to run) in {}; {jobs} at a time, {per_run} threads each{}",
+        "bedload sweep `{}`: {n} runs ({} finished, {to_run} to run) in {}; {jobs} at a time, {per_run} thread(s) each{}",
         spec.name,
         n - to_run,
         sweep_dir.display(),
@@ -678,7 +679,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         );
     }
     if stop.load(Ordering::Relaxed) {
-        return Err(RunError::Interrupted.into());
+        return Err(anyhow::Error::from(RunError::Interrupted)
+            .context("sweep stopped; run the same command again to resume it"));
     }
     if !failed.is_empty() {
         anyhow::bail!(
@@ -764,6 +766,10 @@ fn worker(
                 }
                 g.0[i] = TaskState::Done(Box::new(s));
             }
+            Err(e) if matches!(e.downcast_ref::<RunError>(), Some(RunError::Interrupted)) => {
+                eprintln!("{tag} interrupted");
+                g.0[i] = TaskState::Failed("interrupted".into());
+            }
             Err(e) => {
                 eprintln!("{tag} FAILED: {e:#}");
                 g.0[i] = TaskState::Failed(format!("{e:#}"));
@@ -789,9 +795,10 @@ fn run_one(
         eprintln!("{tag} already finished, not redone; analysing");
     } else {
         eprintln!(
-            "{tag} started (N = {}, tau* = {:.4}, {threads} threads) -> {}",
+            "{tag} started (N = {}, tau* = {:.4}, {threads} thread{}) -> {}",
             t.cfg.particles.n,
             t.cfg.tau_star(),
+            if threads == 1 { "" } else { "s" },
             t.dir.display()
         );
         let opts = RunOptions {
