@@ -549,6 +549,10 @@ fn run_phases(
         }
         setup::write_particle_csv(&paths.bed(), st, cfg.domain.lx, cfg.domain.ly)
             .map_err(|e| RunError::io(paths.bed(), e))?;
+        // Start the flow from exactly what bed.csv holds (wrapped positions,
+        // no contact history), so that this run and any run given
+        // `particles.bed = "<this run>/bed.csv"` are the same computation.
+        restart_from_saved_bed(cfg, st, &mut stepper);
         st.phase = Phase::Flow;
         st.phase_step = 0;
     } else {
@@ -666,6 +670,24 @@ fn run_phases(
     }
     st.phase = Phase::Done;
     Ok((stepper.times.clone(), stepper.nl.builds))
+}
+
+/// Reset the state to what `bed.csv` stores: positions wrapped into the box
+/// (as `write_particle_csv` writes them), image counters zero, no tangential
+/// springs; the neighbour list is rebuilt at the next step.
+fn restart_from_saved_bed(cfg: &Config, st: &mut State, stepper: &mut Stepper) {
+    let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
+    for p in st.pos.iter_mut() {
+        p.x = p.x.rem_euclid(lx);
+        p.y = p.y.rem_euclid(ly);
+    }
+    st.image.iter_mut().for_each(|im| *im = [0, 0]);
+    st.springs.clear();
+    st.wall_springs
+        .iter_mut()
+        .for_each(|s| *s = glam::DVec3::ZERO);
+    stepper.nl = Default::default();
+    stepper.force_rebuild = true;
 }
 
 /// Integrator name for messages.

@@ -127,3 +127,50 @@ fn bit_identical_for_1_2_4_threads() {
         assert!(bits(&a) == bits(&c), "{integ:?}: 1 vs 4 threads differ");
     }
 }
+
+#[test]
+fn a_run_on_a_saved_bed_repeats_the_settling_run_exactly() {
+    use bedload::run::{run, RunOptions, Silent};
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = small_bed_config(IntegratorKind::Verlet);
+    cfg.particles.n = 300;
+    cfg.time.spinup = 0.0;
+    cfg.time.duration = 0.05;
+    cfg.time.output_interval = 0.01;
+    cfg.flow.tau_star = Some(0.3);
+    cfg.output.precision = bedload::config::Precision::F64;
+    let a = dir.path().join("a");
+    run(&cfg, &a, &RunOptions::default(), &mut Silent).unwrap();
+    let mut cfg_b = cfg.clone();
+    cfg_b.particles.bed = a.join("bed.csv").display().to_string();
+    let b = dir.path().join("b");
+    run(&cfg_b, &b, &RunOptions::default(), &mut Silent).unwrap();
+    for f in [
+        "series.csv",
+        "snapshots/pos.npy",
+        "snapshots/vel.npy",
+        "snapshots/omega.npy",
+        "bed.csv",
+    ] {
+        let (x, y) = (
+            std::fs::read(a.join(f)).unwrap(),
+            std::fs::read(b.join(f)).unwrap(),
+        );
+        assert!(
+            x == y,
+            "{f} differs between the settling run and the run on its saved bed"
+        );
+    }
+    // and the flow did something
+    let series = std::fs::read_to_string(a.join("series.csv")).unwrap();
+    let last: f64 = series
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(last > 0.0, "no transport at tau* = 0.3");
+}
