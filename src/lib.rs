@@ -15,6 +15,7 @@
 //! through [`run::Observer`].
 
 pub mod analysis;
+pub mod checkpoint;
 pub mod config;
 pub mod contact;
 pub mod error;

@@ -48,6 +48,17 @@ enum Cmd {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Continue an interrupted or crashed run from its latest checkpoint.
+    Resume {
+        /// The run directory (holds config.toml, manifest.json, checkpoint.bin).
+        dir: PathBuf,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// List the built-in presets.
     Presets,
     /// Print a preset (or config file) as a complete, commented TOML file.
@@ -183,6 +194,11 @@ fn main() {
             force,
             quiet,
         } => cmd_run(&preset_or_config, out, &set, threads, force, quiet),
+        Cmd::Resume {
+            dir,
+            threads,
+            quiet,
+        } => cmd_resume(&dir, threads, quiet),
         Cmd::Presets => {
             println!("{:<10} description", "preset");
             for (n, d) in PRESETS {
@@ -215,16 +231,11 @@ fn cmd_run(
     let cfg = Config::load(preset_or_config, set)?;
     let threads = setup_threads(threads)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-    }
     let opts = RunOptions {
         force,
         threads,
         command: std::env::args().collect::<Vec<_>>().join(" "),
-        stop: Some(stop),
+        stop: Some(stop_flag(quiet)),
     };
     if !quiet {
         eprintln!(
@@ -248,5 +259,59 @@ fn cmd_run(
     }
     let summary = res?;
     println!("\n{}", summary.to_text());
+    Ok(())
+}
+
+/// The stop flag, set by the first SIGINT / SIGTERM: the run continues to
+/// the next output frame, writes a checkpoint there and stops. A second
+/// signal exits at once (the previous checkpoint stays valid).
+fn stop_flag(quiet: bool) -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if s.swap(true, Ordering::SeqCst) {
+            eprintln!("\nsecond interrupt: exiting without a new checkpoint");
+            std::process::exit(130);
+        }
+        if !quiet {
+            eprintln!(
+                "\ninterrupt: writing a checkpoint at the next output frame, then stopping (interrupt again to exit at once)"
+            );
+        }
+    });
+    stop
+}
+
+fn cmd_resume(dir: &std::path::Path, threads: Option<usize>, quiet: bool) -> Result<()> {
+    let threads = setup_threads(threads)?;
+    let opts = RunOptions {
+        force: false,
+        threads,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        stop: Some(stop_flag(quiet)),
+    };
+    if !quiet {
+        eprintln!(
+            "bedload {}: resuming {} on {} threads",
+            env!("CARGO_PKG_VERSION"),
+            dir.display(),
+            threads
+        );
+    }
+    let mut bar = Bar::new(quiet);
+    let res = run::resume(dir, &opts, &mut bar);
+    if let Some(b) = bar.bar.take() {
+        b.finish();
+    }
+    let summary = res?;
+    if summary.already_finished {
+        println!(
+            "run {} is already finished; nothing to do\n\n{}",
+            dir.display(),
+            summary.to_text()
+        );
+    } else {
+        println!("\n{}", summary.to_text());
+    }
     Ok(())
 }

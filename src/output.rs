@@ -74,18 +74,28 @@ pub struct SeriesCsv {
 }
 
 impl SeriesCsv {
-    /// Create with header (or reopen keeping `keep` rows, for resume).
+    /// Create with header (or reopen keeping the first `keep` rows and
+    /// dropping the rest, for resume; an error when fewer rows exist).
     pub fn open(path: &Path, keep: Option<usize>) -> std::io::Result<Self> {
         match keep {
-            None => {
+            None | Some(0) => {
                 let mut file = File::create(path)?;
                 writeln!(file, "{SERIES_HEADER}")?;
                 Ok(SeriesCsv { file })
             }
             Some(k) => {
                 let text = std::fs::read_to_string(path)?;
-                let mut out: String = String::new();
-                for line in text.lines().take(k + 1) {
+                let mut out = String::new();
+                out.push_str(SERIES_HEADER);
+                out.push('\n');
+                let rows: Vec<&str> = text.lines().skip(1).take(k).collect();
+                if rows.len() < k {
+                    return Err(std::io::Error::new(
+                        std::io::ErrorKind::InvalidData,
+                        format!("holds {} rows, {k} needed", rows.len()),
+                    ));
+                }
+                for line in rows {
                     out.push_str(line);
                     out.push('\n');
                 }
@@ -146,7 +156,7 @@ impl Snapshots {
         let open = |name: &str, dt: Dtype, shape: &[usize]| -> std::io::Result<NpyAppender> {
             let p = dir.join(name);
             match keep {
-                None => NpyAppender::create(&p, dt, shape),
+                None | Some(0) => NpyAppender::create(&p, dt, shape),
                 Some(k) => NpyAppender::reopen(&p, k),
             }
         };

@@ -2,6 +2,7 @@
 //! save the bed, flow) with outputs, the blow-up guard, stage timing and
 //! progress reporting through an [`Observer`].
 
+use crate::checkpoint::{self, DriverState};
 use crate::config::{Config, IntegratorKind, WallKind};
 use crate::contact::{hertz_contact_time, Material};
 use crate::error::{InputError, RunError};
@@ -81,6 +82,8 @@ pub struct RunSummary {
     pub particle_steps_per_s: f64,
     pub d50_realised: f64,
     pub neighbor_builds: u64,
+    /// `resume` found the run already finished and changed nothing.
+    pub already_finished: bool,
 }
 
 impl RunSummary {
@@ -252,6 +255,56 @@ fn guard(
     Ok(())
 }
 
+/// What stays fixed during one session of a run (a `run` or a `resume`).
+struct Session<'a> {
+    cfg: &'a Config,
+    paths: RunPaths,
+    opts: &'a RunOptions,
+    /// Hash of the resolved config text, recorded in every checkpoint.
+    config_hash: u64,
+    /// Wall seconds spent by earlier sessions.
+    wall_before: f64,
+    t_wall: Instant,
+}
+
+impl Session<'_> {
+    fn stop_requested(&self) -> bool {
+        self.opts
+            .stop
+            .as_ref()
+            .map(|s| s.load(Ordering::Relaxed))
+            .unwrap_or(false)
+    }
+    fn wall_seconds(&self) -> f64 {
+        self.wall_before + self.t_wall.elapsed().as_secs_f64()
+    }
+}
+
+/// Name of the lock file that holds the process id of the process writing a
+/// run directory.
+const LOCK_FILE: &str = "run.lock";
+
+/// True when the process `pid` exists (Linux `/proc`; elsewhere: unknown, false).
+fn process_alive(pid: u32) -> bool {
+    pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists()
+}
+
+/// Refuse a run directory that another live process is writing.
+fn check_not_running(dir: &Path) -> Result<(), InputError> {
+    if let Ok(s) = std::fs::read_to_string(dir.join(LOCK_FILE)) {
+        if let Ok(pid) = s.trim().parse::<u32>() {
+            if process_alive(pid) {
+                return Err(InputError::Other(format!(
+                    "run directory {} is in use by process {pid} (see {}); stop that process first, or remove the lock file if it is not bedload",
+                    dir.display(),
+                    dir.join(LOCK_FILE).display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Run a whole simulation into `dir`.
 pub fn run(
     cfg: &Config,
@@ -262,11 +315,13 @@ pub fn run(
     let paths = RunPaths::new(dir);
     if dir.join("manifest.json").exists() && !opts.force {
         return Err(InputError::Other(format!(
-            "run directory {} already holds a run; choose another --out, or pass --force to overwrite it",
+            "run directory {} already holds a run; choose another --out, pass --force to overwrite it, or continue it with `bedload resume {}`",
+            dir.display(),
             dir.display()
         ))
         .into());
     }
+    check_not_running(dir)?;
     // Build the initial state before touching the directory, so that bad
     // input leaves nothing half-written.
     let (mut st, bed_source) = initial_state(cfg)?;
@@ -286,7 +341,9 @@ pub fn run(
             "series.csv",
             "bed.csv",
             "manifest.json",
-            "checkpoint.bin",
+            checkpoint::FILE,
+            checkpoint::PREV_FILE,
+            "checkpoint.bin.tmp",
             "timing.json",
         ] {
             let _ = std::fs::remove_file(dir.join(f));
@@ -294,7 +351,8 @@ pub fn run(
         let _ = std::fs::remove_dir_all(paths.snapshots());
         let _ = std::fs::remove_dir_all(dir.join("analysis"));
     }
-    output::atomic_write(&paths.config(), cfg.to_commented_toml().as_bytes())
+    let config_text = cfg.to_commented_toml();
+    output::atomic_write(&paths.config(), config_text.as_bytes())
         .map_err(|e| RunError::io(paths.config(), e))?;
     let d50r = sizes::volume_d50(&st.radius.iter().map(|r| 2.0 * r).collect::<Vec<_>>());
     let mut manifest = Manifest {
@@ -332,26 +390,58 @@ pub fn run(
         command: opts.command.clone(),
         bed_source,
     };
+    output::atomic_write(
+        &dir.join(LOCK_FILE),
+        std::process::id().to_string().as_bytes(),
+    )
+    .map_err(|e| RunError::io(dir.join(LOCK_FILE), e))?;
     manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
-    let t_wall = Instant::now();
-    let result = run_phases(cfg, &paths, &mut st, &mut manifest, opts, obs);
-    manifest.wall_seconds = t_wall.elapsed().as_secs_f64();
+    let ses = Session {
+        cfg,
+        paths,
+        opts,
+        config_hash: checkpoint::config_hash(&config_text),
+        wall_before: 0.0,
+        t_wall: Instant::now(),
+    };
+    let result = run_phases(&ses, &mut st, &mut manifest, obs, None);
+    finish(&ses, &st, &mut manifest, result)
+}
+
+/// Record the outcome of a session in the manifest (the status always tells
+/// the truth) and summarise.
+fn finish(
+    ses: &Session,
+    st: &State,
+    manifest: &mut Manifest,
+    result: Result<(StageTimes, u64), RunError>,
+) -> Result<RunSummary, RunError> {
+    let dir = &ses.paths.dir;
+    manifest.wall_seconds = ses.wall_seconds();
     manifest.ended = Some(output::now_rfc3339());
     manifest.steps = st.step;
     manifest.frames = st.frames;
     match &result {
-        Ok(_) => manifest.status = Status::Finished,
+        Ok(_) => {
+            manifest.status = Status::Finished;
+            manifest.reason = None;
+        }
         Err(RunError::Interrupted) => {
             manifest.status = Status::Interrupted;
-            manifest.reason = Some("interrupted by signal".into());
+            manifest.reason = Some(format!(
+                "interrupted by signal; checkpoint written; continue with `bedload resume {}`",
+                dir.display()
+            ));
         }
         Err(e) => {
             manifest.status = Status::Failed;
             manifest.reason = Some(e.to_string());
         }
     }
-    manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
+    let written = manifest.write(dir);
+    let _ = std::fs::remove_file(dir.join(LOCK_FILE));
     let (times, builds) = result?;
+    written.map_err(|e| RunError::io(dir.join("manifest.json"), e))?;
     let _ = output::atomic_write(
         &dir.join("timing.json"),
         serde_json::to_string_pretty(
@@ -363,7 +453,174 @@ pub fn run(
         .unwrap_or_default()
         .as_bytes(),
     );
-    summarize(cfg, dir, &st, &manifest, times, builds)
+    summarize(ses.cfg, dir, st, manifest, times, builds)
+}
+
+/// Continue the run in `dir` from its latest checkpoint, with the run
+/// directory's `config.toml`. Snapshots and `series.csv` carry on from the
+/// checkpoint's frame count (later frames are discarded), so the outputs are
+/// byte-identical to those of an uninterrupted run. A finished run is left
+/// untouched and reported with `already_finished` set.
+pub fn resume(
+    dir: &Path,
+    opts: &RunOptions,
+    obs: &mut dyn Observer,
+) -> Result<RunSummary, RunError> {
+    let paths = RunPaths::new(dir);
+    let not_run = |msg: String| {
+        RunError::from(InputError::Other(format!(
+            "{} is not a run directory that can be resumed: {msg}",
+            dir.display()
+        )))
+    };
+    if !dir.is_dir() {
+        return Err(not_run("no such directory".into()));
+    }
+    let mut manifest = Manifest::read(dir).map_err(|e| {
+        not_run(format!(
+            "cannot read {}: {e}",
+            dir.join("manifest.json").display()
+        ))
+    })?;
+    let config_path = paths.config();
+    let text = std::fs::read_to_string(&config_path).map_err(|e| InputError::Parse {
+        source_name: config_path.display().to_string(),
+        msg: format!("cannot read: {e}"),
+    })?;
+    // parsed as written (no path resolution), so that its text hashes as it did
+    let cfg = Config::from_toml_str(&text, &config_path.display().to_string(), &[])?;
+    if manifest.status == Status::Finished {
+        return summary_of_finished(&cfg, dir, &manifest);
+    }
+    check_not_running(dir)?;
+    let config_hash = checkpoint::config_hash(&cfg.to_commented_toml());
+    let (ck, ck_hash, ck_path) = checkpoint::read_latest(dir)?;
+    if ck_hash != config_hash {
+        return Err(InputError::Other(format!(
+            "run directory from another config: {} does not match the config the checkpoint {} was written with (config hash {config_hash:016x}, checkpoint {ck_hash:016x}); restore the run's original config.toml, or start a new run with `bedload run {} --out NEW_DIR`",
+            config_path.display(),
+            ck_path.display(),
+            config_path.display()
+        ))
+        .into());
+    }
+    let mut st = ck.state;
+    if st.len() != manifest.n_particles {
+        return Err(InputError::Other(format!(
+            "checkpoint {} holds {} particles, the manifest {}; the run directory mixes two runs",
+            ck_path.display(),
+            st.len(),
+            manifest.n_particles
+        ))
+        .into());
+    }
+    check_outputs(&cfg, &paths, &st)?;
+    // From here on the directory is ours.
+    output::atomic_write(
+        &dir.join(LOCK_FILE),
+        std::process::id().to_string().as_bytes(),
+    )
+    .map_err(|e| RunError::io(dir.join(LOCK_FILE), e))?;
+    manifest.status = Status::Running;
+    manifest.reason = None;
+    manifest.ended = None;
+    manifest.threads = opts.threads;
+    manifest.steps = st.step;
+    manifest.frames = st.frames;
+    manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
+    obs.note(&format!(
+        "resuming from {} at step {} ({} phase, t = {:.4} s, {} frames written)",
+        ck_path.display(),
+        st.step,
+        st.phase.name(),
+        st.phase_step as f64 * cfg.time.dt,
+        st.frames
+    ));
+    let ses = Session {
+        cfg: &cfg,
+        paths,
+        opts,
+        config_hash,
+        wall_before: ck.driver.wall_seconds,
+        t_wall: Instant::now(),
+    };
+    let result = run_phases(&ses, &mut st, &mut manifest, obs, Some(ck.driver));
+    finish(&ses, &st, &mut manifest, result)
+}
+
+/// Check, before touching anything, that the outputs hold at least the
+/// frames the checkpoint counts.
+fn check_outputs(cfg: &Config, paths: &RunPaths, st: &State) -> Result<(), InputError> {
+    if st.frames == 0 {
+        return Ok(());
+    }
+    let need = st.frames as usize;
+    let rows = std::fs::read_to_string(paths.series())
+        .map(|t| t.lines().count().saturating_sub(1))
+        .map_err(|e| {
+            InputError::Other(format!(
+                "cannot resume: cannot read {}: {e}",
+                paths.series().display()
+            ))
+        })?;
+    if rows < need {
+        return Err(InputError::Other(format!(
+            "cannot resume: {} has {rows} rows, the checkpoint needs {need}",
+            paths.series().display()
+        )));
+    }
+    if cfg.output.snapshots {
+        for f in ["time.npy", "pos.npy", "image.npy", "vel.npy", "omega.npy"] {
+            let p = paths.snapshots().join(f);
+            let frames = crate::npy::read_header(&p)
+                .map(|h| h.shape.first().copied().unwrap_or(0))
+                .map_err(|e| {
+                    InputError::Other(format!("cannot resume: {}: {e}", p.display()))
+                })?;
+            if frames < need {
+                return Err(InputError::Other(format!(
+                    "cannot resume: {} has {frames} frames, the checkpoint needs {need}",
+                    p.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The summary of a run that is already finished, from its outputs.
+fn summary_of_finished(
+    cfg: &Config,
+    dir: &Path,
+    manifest: &Manifest,
+) -> Result<RunSummary, RunError> {
+    let n = manifest.n_particles;
+    let mut st = State::new(
+        vec![glam::DVec3::ZERO; n],
+        vec![glam::DVec3::ZERO; n],
+        vec![glam::DVec3::ZERO; n],
+        vec![0.0; n],
+        vec![false; n],
+        rand::SeedableRng::seed_from_u64(0),
+    );
+    for f in st.fixed.iter_mut().take(manifest.fixed_particles) {
+        *f = true;
+    }
+    st.step = manifest.steps;
+    st.frames = manifest.frames;
+    if let Ok(text) = std::fs::read_to_string(dir.join("series.csv")) {
+        if let Some(z) = text
+            .lines()
+            .last()
+            .and_then(|l| l.split(',').nth(3))
+            .and_then(|z| z.parse().ok())
+        {
+            st.tracker.z_bed = z;
+        }
+    }
+    let mut s = summarize(cfg, dir, &st, manifest, StageTimes::default(), 0)?;
+    s.already_finished = true;
+    Ok(s)
 }
 
 fn summarize(
@@ -419,6 +676,7 @@ fn summarize(
         times,
         d50_realised: manifest.d50_realised_volume,
         neighbor_builds: builds,
+        already_finished: false,
     })
 }
 
@@ -452,35 +710,124 @@ pub fn initial_state(cfg: &Config) -> Result<(State, String), InputError> {
     }
 }
 
+/// Springs of the neighbour list into the state, bit for bit (a spring with
+/// a negative zero component is kept as it is).
+fn export_springs(stepper: &Stepper, st: &mut State) {
+    st.springs = stepper
+        .nl
+        .pairs
+        .iter()
+        .filter(|p| p.spring.to_array().iter().any(|c| c.to_bits() != 0))
+        .map(|p| (p.i, p.j, p.spring))
+        .collect();
+}
+
+/// Rebuild the neighbour list now (wrapping positions into the box). Done at
+/// every point where a checkpoint may be taken, in every run, so that a
+/// resumed run rebuilds at exactly the same steps as an uninterrupted one.
+fn forced_rebuild(stepper: &mut Stepper, st: &mut State) {
+    stepper.force_rebuild = true;
+    stepper.maybe_rebuild(st);
+}
+
+/// Write a checkpoint of the current state (right after a forced rebuild):
+/// flush the outputs first, so that the frames it counts are on disk; then
+/// the checkpoint, atomically; then the manifest.
+fn write_checkpoint(
+    ses: &Session,
+    st: &mut State,
+    stepper: &Stepper,
+    manifest: &mut Manifest,
+    outputs: Option<(&mut SeriesCsv, Option<&mut Snapshots>)>,
+) -> Result<(), RunError> {
+    let t0 = Instant::now();
+    if let Some((series, snaps)) = outputs {
+        series
+            .sync()
+            .map_err(|e| RunError::io(ses.paths.series(), e))?;
+        if let Some(s) = snaps {
+            s.sync().map_err(|e| RunError::io(ses.paths.snapshots(), e))?;
+        }
+    }
+    export_springs(stepper, st);
+    let driver = DriverState {
+        z_zero: stepper.z_zero,
+        drag_on: stepper.drag_on,
+        settle_time: manifest.settle_time,
+        fixed_particles: manifest.fixed_particles,
+        wall_seconds: ses.wall_seconds(),
+    };
+    let bytes = checkpoint::encode(st, &driver, ses.config_hash);
+    st.springs = Vec::new();
+    checkpoint::write_atomic(&ses.paths.dir, &bytes).map_err(|(p, e)| RunError::io(p, e))?;
+    manifest.steps = st.step;
+    manifest.frames = st.frames;
+    manifest.wall_seconds = ses.wall_seconds();
+    manifest
+        .write(&ses.paths.dir)
+        .map_err(|e| RunError::io(ses.paths.dir.join("manifest.json"), e))?;
+    tracing::debug!(
+        "checkpoint at step {} ({} bytes, {:.3} s)",
+        st.step,
+        bytes.len(),
+        t0.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// Steps between checkpoints: a multiple of `unit` steps (the output or
+/// settle-check interval) close to `output.checkpoint_interval`; 0: none.
+fn checkpoint_every(cfg: &Config, unit: u64) -> u64 {
+    let iv = cfg.output.checkpoint_interval;
+    if iv <= 0.0 {
+        return 0;
+    }
+    let per = iv / (unit as f64 * cfg.time.dt);
+    unit * (per.round() as u64).max(1)
+}
+
 fn run_phases(
-    cfg: &Config,
-    paths: &RunPaths,
+    ses: &Session,
     st: &mut State,
     manifest: &mut Manifest,
-    opts: &RunOptions,
     obs: &mut dyn Observer,
+    resumed: Option<DriverState>,
 ) -> Result<(StageTimes, u64), RunError> {
+    let cfg = ses.cfg;
+    let paths = &ses.paths;
     let mut stepper = Stepper::from_config(cfg, st);
     let dt = cfg.time.dt;
-    let stop = || {
-        opts.stop
-            .as_ref()
-            .map(|s| s.load(Ordering::Relaxed))
-            .unwrap_or(false)
-    };
+    let is_resumed = resumed.is_some();
+    if let Some(d) = &resumed {
+        // the checkpoint was taken right after a forced rebuild: redo it on
+        // the same positions, then put the springs back
+        stepper.drag_on = d.drag_on;
+        stepper.z_zero = d.z_zero;
+        forced_rebuild(&mut stepper, st);
+        stepper.import_springs(st);
+        st.springs = Vec::new();
+        manifest.settle_time = d.settle_time;
+        manifest.fixed_particles = d.fixed_particles;
+    }
+    // a checkpoint taken at the start of the flow, before its first frame
+    let resumed_at_flow_start = is_resumed && st.phase == Phase::Flow && st.frames == 0;
+    let mut stop_noted = false;
 
     // ---- settle
     if st.phase == Phase::Settle {
         let max_steps = (cfg.settle.max_time / dt).ceil() as u64;
         let min_steps = (cfg.settle.min_time / dt).ceil() as u64;
         let check_every = ((0.01 / dt).round() as u64).max(1);
+        let ckpt_every = checkpoint_every(cfg, check_every);
         obs.phase_started(Phase::Settle, cfg.settle.max_time);
         stepper.drag_on = false;
-        let mut stats = stepper.init_forces(st);
+        if !is_resumed {
+            stepper.init_forces(st);
+        }
         let mut settled = false;
         let mut ke_pp = f64::NAN;
         while st.phase_step < max_steps {
-            stats = stepper.step(st);
+            let stats = stepper.step(st);
             let t = st.phase_step as f64 * dt;
             guard(cfg, st, &stepper, &stats, Phase::Settle, t)?;
             if st.phase_step.is_multiple_of(check_every) {
@@ -506,12 +853,17 @@ fn run_phases(
                     settled = true;
                     break;
                 }
-                if stop() {
+                // a possible checkpoint point: rebuild here in every run
+                forced_rebuild(&mut stepper, st);
+                let stopping = ses.stop_requested();
+                if stopping || (ckpt_every > 0 && st.phase_step.is_multiple_of(ckpt_every)) {
+                    write_checkpoint(ses, st, &stepper, manifest, None)?;
+                }
+                if stopping {
                     return Err(RunError::Interrupted);
                 }
             }
         }
-        let _ = stats;
         let t_settle = st.phase_step as f64 * dt;
         if !settled {
             return Err(RunError::BlowUp {
@@ -548,32 +900,53 @@ fn run_phases(
             .map_err(|e| RunError::io(paths.bed(), e))?;
         st.phase = Phase::Flow;
         st.phase_step = 0;
-    } else {
+    } else if !is_resumed {
         // a given bed or scene is saved as is
         setup::write_particle_csv(&paths.bed(), st, cfg.domain.lx, cfg.domain.ly)
             .map_err(|e| RunError::io(paths.bed(), e))?;
+    }
+    if st.frames == 0 && !resumed_at_flow_start {
+        // checkpoint at the start of the flow (end of settle)
+        forced_rebuild(&mut stepper, st);
+        write_checkpoint(ses, st, &stepper, manifest, None)?;
+        if ses.stop_requested() {
+            return Err(RunError::Interrupted);
+        }
     }
 
     // ---- flow
     let t_end = cfg.time.spinup + cfg.time.duration;
     let total_steps = (t_end / dt).round() as u64;
     let out_every = ((cfg.time.output_interval / dt).round() as u64).max(1);
+    let ckpt_every = checkpoint_every(cfg, out_every);
     let track_every = ((cfg.flow.tracker_interval / dt).round() as u64).max(1);
     let u_th = cfg.u_threshold();
     let fluid_on = cfg.flow.enabled;
     stepper.drag_on = fluid_on;
-    // tracker initialised from all particles
-    st.tracker.update(
-        cfg.flow.tracker_bins,
-        cfg.domain.lx,
-        &st.pos,
-        &st.radius,
-        |_| true,
-    );
-    stepper.z_zero = st.tracker.z_bed - cfg.flow.z1_d50 * cfg.particles.size.d50;
-    let mut stats = stepper.init_forces(st);
+    // resumed from a checkpoint taken right after a frame: continue after it
+    let mut at_resume_point = is_resumed && st.frames > 0;
+    let mut stats = if at_resume_point {
+        // not used: the next frame comes after at least one step
+        StepStats::default()
+    } else {
+        // tracker initialised from all particles
+        st.tracker.update(
+            cfg.flow.tracker_bins,
+            cfg.domain.lx,
+            &st.pos,
+            &st.radius,
+            |_| true,
+        );
+        stepper.z_zero = st.tracker.z_bed - cfg.flow.z1_d50 * cfg.particles.size.d50;
+        stepper.init_forces(st)
+    };
+    let keep = if is_resumed {
+        Some(st.frames as usize)
+    } else {
+        None
+    };
     let mut series =
-        SeriesCsv::open(&paths.series(), None).map_err(|e| RunError::io(paths.series(), e))?;
+        SeriesCsv::open(&paths.series(), keep).map_err(|e| RunError::io(paths.series(), e))?;
     let mut snaps = if cfg.output.snapshots {
         Some(
             Snapshots::open(
@@ -581,7 +954,7 @@ fn run_phases(
                 st,
                 (cfg.domain.lx, cfg.domain.ly),
                 cfg.output.precision,
-                None,
+                keep,
             )
             .map_err(|e| RunError::io(paths.snapshots(), e))?,
         )
@@ -593,7 +966,7 @@ fn run_phases(
     let mut last_moving = 0;
     loop {
         let t = st.phase_step as f64 * dt;
-        if st.phase_step.is_multiple_of(out_every) {
+        if !at_resume_point && st.phase_step.is_multiple_of(out_every) {
             let t0 = Instant::now();
             let row = series_row(cfg, st, &stepper, t, &stats, u_th);
             last_q = row.q_star;
@@ -615,8 +988,24 @@ fn run_phases(
             }
             st.frames += 1;
             stepper.times.add(Stage::Output, t0.elapsed());
+            if st.phase_step < total_steps {
+                // a possible checkpoint point: rebuild here in every run
+                forced_rebuild(&mut stepper, st);
+                let stopping = ses.stop_requested();
+                let due = ckpt_every > 0
+                    && st.phase_step > 0
+                    && st.phase_step.is_multiple_of(ckpt_every);
+                if stopping || due {
+                    let t0 = Instant::now();
+                    write_checkpoint(ses, st, &stepper, manifest, Some((&mut series, snaps.as_mut())))?;
+                    stepper.times.add(Stage::Output, t0.elapsed());
+                }
+                if stopping {
+                    return Err(RunError::Interrupted);
+                }
+            }
         }
-        if st.phase_step.is_multiple_of(200) {
+        if !at_resume_point && st.phase_step.is_multiple_of(200) {
             obs.progress(&Progress {
                 phase: Phase::Flow,
                 phase_time: t,
@@ -626,11 +1015,16 @@ fn run_phases(
                 q_star: last_q,
                 moving: last_moving,
             });
-            if stop() {
-                series.sync().ok();
-                return Err(RunError::Interrupted);
+            if ses.stop_requested() && !stop_noted {
+                stop_noted = true;
+                let next = (st.phase_step / out_every + 1) * out_every;
+                obs.note(&format!(
+                    "stop requested: continuing to the next output frame (t = {:.4} s) to write a checkpoint there",
+                    next as f64 * dt
+                ));
             }
         }
+        at_resume_point = false;
         if st.phase_step >= total_steps {
             break;
         }
