@@ -137,8 +137,8 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(Checkpoint, u64), InputError>
             "corrupt: checksum mismatch (the data was damaged after it was written)".into(),
         ));
     }
-    let ck: Checkpoint = postcard::from_bytes(payload)
-        .map_err(|e| bad(format!("corrupt: cannot decode ({e})")))?;
+    let ck: Checkpoint =
+        postcard::from_bytes(payload).map_err(|e| bad(format!("corrupt: cannot decode ({e})")))?;
     let s = &ck.state;
     let n = s.pos.len();
     let lens = [
@@ -202,9 +202,8 @@ pub fn read_latest(dir: &Path) -> Result<(Checkpoint, u64, PathBuf), InputError>
             dir.display()
         )));
     };
-    let bytes = std::fs::read(&p).map_err(|e| {
-        InputError::Other(format!("checkpoint {}: cannot read: {e}", p.display()))
-    })?;
+    let bytes = std::fs::read(&p)
+        .map_err(|e| InputError::Other(format!("checkpoint {}: cannot read: {e}", p.display())))?;
     let (ck, hash) = decode(&bytes, &p.display().to_string()).map_err(|e| {
         if p.ends_with(FILE) && dir.join(PREV_FILE).exists() {
             InputError::Other(format!(
@@ -254,7 +253,10 @@ mod tests {
         assert_eq!(h, 42);
         assert_eq!(back, ck);
         assert_eq!(back.state.vel[0].x.to_bits(), (-0.0f64).to_bits());
-        assert_eq!(postcard::to_stdvec(&back).unwrap(), postcard::to_stdvec(&ck).unwrap());
+        assert_eq!(
+            postcard::to_stdvec(&back).unwrap(),
+            postcard::to_stdvec(&ck).unwrap()
+        );
     }
 
     #[test]

@@ -257,6 +257,7 @@ fn cmd_run(
     if let Some(b) = bar.bar.take() {
         b.finish();
     }
+    hint_resume(&res, &dir);
     let summary = res?;
     println!("\n{}", summary.to_text());
     Ok(())
@@ -303,6 +304,7 @@ fn cmd_resume(dir: &std::path::Path, threads: Option<usize>, quiet: bool) -> Res
     if let Some(b) = bar.bar.take() {
         b.finish();
     }
+    hint_resume(&res, dir);
     let summary = res?;
     if summary.already_finished {
         println!(
@@ -314,4 +316,20 @@ fn cmd_resume(dir: &std::path::Path, threads: Option<usize>, quiet: bool) -> Res
         println!("\n{}", summary.to_text());
     }
     Ok(())
+}
+
+/// After an interrupt or an I/O failure, say how to continue.
+fn hint_resume<T>(res: &std::result::Result<T, RunError>, dir: &std::path::Path) {
+    match res {
+        Err(RunError::Interrupted) => eprintln!(
+            "stopped: checkpoint written; continue with `bedload resume {}`",
+            dir.display()
+        ),
+        Err(RunError::Io { .. }) if dir.join(bedload::checkpoint::FILE).exists() => eprintln!(
+            "the last checkpoint in {} is intact: fix the problem, then `bedload resume {}`",
+            dir.display(),
+            dir.display()
+        ),
+        _ => {}
+    }
 }

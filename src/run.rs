@@ -113,6 +113,13 @@ impl RunSummary {
             "particles moving   {:.1} on average (u_x > u_th)\n",
             self.moving_mean
         ));
+        if self.already_finished {
+            s.push_str(&format!(
+                "steps              {} in {:.1} s wall (all sessions)\n",
+                self.steps, self.wall_seconds
+            ));
+            return s;
+        }
         s.push_str(&format!(
             "steps              {} in {:.1} s wall: {:.2e} particle-steps/s, {} neighbour builds\n",
             self.steps, self.wall_seconds, self.particle_steps_per_s, self.neighbor_builds
@@ -265,6 +272,8 @@ struct Session<'a> {
     /// Wall seconds spent by earlier sessions.
     wall_before: f64,
     t_wall: Instant,
+    /// Step at which this session started.
+    start_step: u64,
 }
 
 impl Session<'_> {
@@ -403,6 +412,7 @@ pub fn run(
         config_hash: checkpoint::config_hash(&config_text),
         wall_before: 0.0,
         t_wall: Instant::now(),
+        start_step: 0,
     };
     let result = run_phases(&ses, &mut st, &mut manifest, obs, None);
     finish(&ses, &st, &mut manifest, result)
@@ -453,7 +463,8 @@ fn finish(
         .unwrap_or_default()
         .as_bytes(),
     );
-    summarize(ses.cfg, dir, st, manifest, times, builds)
+    let session_steps = st.step - ses.start_step;
+    summarize(ses.cfg, dir, st, manifest, times, builds, session_steps)
 }
 
 /// Continue the run in `dir` from its latest checkpoint, with the run
@@ -543,6 +554,7 @@ pub fn resume(
         config_hash,
         wall_before: ck.driver.wall_seconds,
         t_wall: Instant::now(),
+        start_step: st.step,
     };
     let result = run_phases(&ses, &mut st, &mut manifest, obs, Some(ck.driver));
     finish(&ses, &st, &mut manifest, result)
@@ -574,9 +586,7 @@ fn check_outputs(cfg: &Config, paths: &RunPaths, st: &State) -> Result<(), Input
             let p = paths.snapshots().join(f);
             let frames = crate::npy::read_header(&p)
                 .map(|h| h.shape.first().copied().unwrap_or(0))
-                .map_err(|e| {
-                    InputError::Other(format!("cannot resume: {}: {e}", p.display()))
-                })?;
+                .map_err(|e| InputError::Other(format!("cannot resume: {}: {e}", p.display())))?;
             if frames < need {
                 return Err(InputError::Other(format!(
                     "cannot resume: {} has {frames} frames, the checkpoint needs {need}",
@@ -618,7 +628,7 @@ fn summary_of_finished(
             st.tracker.z_bed = z;
         }
     }
-    let mut s = summarize(cfg, dir, &st, manifest, StageTimes::default(), 0)?;
+    let mut s = summarize(cfg, dir, &st, manifest, StageTimes::default(), 0, 0)?;
     s.already_finished = true;
     Ok(s)
 }
@@ -630,6 +640,7 @@ fn summarize(
     manifest: &Manifest,
     times: StageTimes,
     builds: u64,
+    session_steps: u64,
 ) -> Result<RunSummary, RunError> {
     let text = std::fs::read_to_string(dir.join("series.csv"))
         .map_err(|e| RunError::io(dir.join("series.csv"), e))?;
@@ -671,7 +682,7 @@ fn summarize(
         moving_mean: mean(&moving),
         steps: st.step,
         wall_seconds: manifest.wall_seconds,
-        particle_steps_per_s: st.step as f64 * st.len() as f64
+        particle_steps_per_s: session_steps as f64 * st.len() as f64
             / times.total().as_secs_f64().max(1e-12),
         times,
         d50_realised: manifest.d50_realised_volume,
@@ -746,7 +757,8 @@ fn write_checkpoint(
             .sync()
             .map_err(|e| RunError::io(ses.paths.series(), e))?;
         if let Some(s) = snaps {
-            s.sync().map_err(|e| RunError::io(ses.paths.snapshots(), e))?;
+            s.sync()
+                .map_err(|e| RunError::io(ses.paths.snapshots(), e))?;
         }
     }
     export_springs(stepper, st);
@@ -992,12 +1004,17 @@ fn run_phases(
                 // a possible checkpoint point: rebuild here in every run
                 forced_rebuild(&mut stepper, st);
                 let stopping = ses.stop_requested();
-                let due = ckpt_every > 0
-                    && st.phase_step > 0
-                    && st.phase_step.is_multiple_of(ckpt_every);
+                let due =
+                    ckpt_every > 0 && st.phase_step > 0 && st.phase_step.is_multiple_of(ckpt_every);
                 if stopping || due {
                     let t0 = Instant::now();
-                    write_checkpoint(ses, st, &stepper, manifest, Some((&mut series, snaps.as_mut())))?;
+                    write_checkpoint(
+                        ses,
+                        st,
+                        &stepper,
+                        manifest,
+                        Some((&mut series, snaps.as_mut())),
+                    )?;
                     stepper.times.add(Stage::Output, t0.elapsed());
                 }
                 if stopping {

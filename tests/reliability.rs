@@ -20,8 +20,10 @@ use std::time::Duration;
 /// A small run: ~300 grains in a 0.06 m x 0.04 m box, Verlet, outputs every
 /// 5 ms, checkpoints every 10 ms, f64 snapshots.
 fn small() -> Config {
-    let mut c = Config::default();
-    c.name = "ck".into();
+    let mut c = Config {
+        name: "ck".into(),
+        ..Config::default()
+    };
     c.domain.lx = 0.06;
     c.domain.ly = 0.04;
     c.particles.n = 300;
@@ -182,7 +184,10 @@ fn interrupted_and_resumed_runs_are_bit_identical() {
     interrupt(&b, None, Phase::Flow, 15);
     let (ck, _, _) = checkpoint::read_latest(&b).unwrap();
     assert_eq!(ck.state.phase, Phase::Flow);
-    assert_eq!(ck.state.phase_step, 3000, "stopped at the next output frame");
+    assert_eq!(
+        ck.state.phase_step, 3000,
+        "stopped at the next output frame"
+    );
     assert_eq!(ck.state.frames, 4);
     let sb = run::resume(&b, &opts(None), &mut Silent).unwrap();
     assert!(!sb.already_finished);
@@ -259,21 +264,38 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
     std::fs::write(&cfg_path, cfg.to_commented_toml()).unwrap();
     let cfg_s = cfg_path.to_str().unwrap();
     let reference = tmp.path().join("ref");
-    let (code, out) = bedload(&["run", cfg_s, "--quiet", "--out", reference.to_str().unwrap()]);
+    let (code, out) = bedload(&[
+        "run",
+        cfg_s,
+        "--quiet",
+        "--out",
+        reference.to_str().unwrap(),
+    ]);
     assert_eq!(code, 0, "{out}");
     let d = tmp.path().join("crash");
     let ds = d.to_str().unwrap();
-    let seed = std::env::var("CK_SEED").ok().and_then(|s| s.parse().ok()).unwrap_or(2024);
+    let seed = std::env::var("CK_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(2024);
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let mut kills = 0;
     for round in 0..4 {
         // killed before the first checkpoint: `resume` would refuse; start again
-        let resume =
-            d.join(checkpoint::FILE).exists() || d.join(checkpoint::PREV_FILE).exists();
+        let resume = d.join(checkpoint::FILE).exists() || d.join(checkpoint::PREV_FILE).exists();
         let args: Vec<&str> = if resume {
             vec!["resume", ds, "--quiet", "--threads", "2"]
         } else {
-            vec!["run", cfg_s, "--quiet", "--out", ds, "--threads", "2", "--force"]
+            vec![
+                "run",
+                cfg_s,
+                "--quiet",
+                "--out",
+                ds,
+                "--threads",
+                "2",
+                "--force",
+            ]
         };
         let mut child = Command::new(env!("CARGO_BIN_EXE_bedload"))
             .args(&args)
@@ -291,10 +313,28 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
             break;
         }
         std::thread::sleep(Duration::from_millis(rng.gen_range(150..900)));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap(); // SIGKILL
-            kills += 1;
+        if child.try_wait().unwrap().is_some() {
+            continue;
         }
+        if round == 1 && Path::new("/bin/kill").exists() {
+            // Ctrl-C: checkpoint at the next output frame, status interrupted, exit 130
+            let pid = child.id().to_string();
+            Command::new("/bin/kill")
+                .args(["-INT", &pid])
+                .status()
+                .unwrap();
+            let out = child.wait_with_output().unwrap();
+            let err = String::from_utf8_lossy(&out.stderr);
+            if out.status.code() == Some(0) {
+                continue; // it finished first
+            }
+            assert_eq!(out.status.code(), Some(130), "{err}");
+            assert_eq!(Manifest::read(&d).unwrap().status, Status::Interrupted);
+            kills += 1;
+            continue;
+        }
+        child.kill().unwrap(); // SIGKILL
+        kills += 1;
         let status = child.wait().unwrap();
         assert!(status.code() != Some(2), "round {round}: exit 2");
     }
@@ -321,7 +361,9 @@ fn disk_full_stops_with_the_path_and_leaves_a_resumable_checkpoint() {
     let e = run::run(&cfg, &d, &opts(None), &mut Silent).unwrap_err();
     let msg = e.to_string();
     assert!(
-        matches!(e, RunError::Io { .. }) && msg.contains("series.csv") && msg.contains("No space left"),
+        matches!(e, RunError::Io { .. })
+            && msg.contains("series.csv")
+            && msg.contains("No space left"),
         "{msg}"
     );
     let m = Manifest::read(&d).unwrap();
@@ -405,7 +447,10 @@ fn bad_input_exits_2_with_a_clear_message_and_touches_nothing() {
     let d = t.join("prev-only");
     copy_tree(&base, &d);
     std::fs::rename(d.join(checkpoint::FILE), d.join(checkpoint::PREV_FILE)).unwrap();
-    assert!(checkpoint::read_latest(&d).unwrap().2.ends_with(checkpoint::PREV_FILE));
+    assert!(checkpoint::read_latest(&d)
+        .unwrap()
+        .2
+        .ends_with(checkpoint::PREV_FILE));
 
     // bad beds and presets, over an existing run with --force: untouched
     std::fs::write(
@@ -428,7 +473,10 @@ fn bad_input_exits_2_with_a_clear_message_and_touches_nothing() {
     let cfg_s = done.join("config.toml");
     let cases: &[(&[&str], &str)] = &[
         (&["--set", "particles.bed=\"overlap.csv\""], "overlap"),
-        (&["--set", "particles.bed=\"outside.csv\""], "outside the box"),
+        (
+            &["--set", "particles.bed=\"outside.csv\""],
+            "outside the box",
+        ),
         (&["--set", "particles.bed=\"below.csv\""], "below the wall"),
         (&["--set", "particles.bed=\"nan.csv\""], "not finite"),
     ];
@@ -452,7 +500,13 @@ fn bad_input_exits_2_with_a_clear_message_and_touches_nothing() {
         assert!(err.contains(needle), "{args:?}: `{needle}` not in {err}");
         assert_eq!(tree(&done), before, "{args:?}: the run directory changed");
     }
-    let (code, out) = bedload(&["run", "paper-3c", "--out", done.to_str().unwrap(), "--force"]);
+    let (code, out) = bedload(&[
+        "run",
+        "paper-3c",
+        "--out",
+        done.to_str().unwrap(),
+        "--force",
+    ]);
     assert_eq!(code, 2);
     assert!(out.contains("did you mean `paper-3"), "{out}");
     assert_eq!(tree(&done), before);
