@@ -244,6 +244,20 @@ impl Observer for StopAtFlowStart {
     }
 }
 
+#[test]
+fn rk4_resume_is_bit_identical() {
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = on_bed();
+    cfg.time.integrator = IntegratorKind::Rk4;
+    cfg.time.duration = 0.01;
+    let a = tmp.path().join("a");
+    run::run(&cfg, &a, &opts(None), &mut Silent).unwrap();
+    let b = tmp.path().join("b");
+    interrupt(&b, Some(&cfg), Phase::Flow, 8);
+    run::resume(&b, &opts(None), &mut Silent).unwrap();
+    assert_same(&a, &b);
+}
+
 fn bedload(args: &[&str]) -> (i32, String) {
     let out = Command::new(env!("CARGO_BIN_EXE_bedload"))
         .args(args)
