@@ -112,7 +112,7 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(Checkpoint, u64), InputError>
     let version = u32::from_le_bytes(bytes[9..13].try_into().unwrap());
     if version != FORMAT_VERSION {
         return Err(bad(format!(
-            "checkpoint format version {version}, but this bedload {} reads version {FORMAT_VERSION}; resume it with the bedload that wrote it",
+            "format version {version}, but this bedload {} reads version {FORMAT_VERSION}; resume it with the bedload version that wrote it",
             env!("CARGO_PKG_VERSION")
         )));
     }
@@ -205,7 +205,8 @@ pub fn read_latest(dir: &Path) -> Result<(Checkpoint, u64, PathBuf), InputError>
     let bytes = std::fs::read(&p)
         .map_err(|e| InputError::Other(format!("checkpoint {}: cannot read: {e}", p.display())))?;
     let (ck, hash) = decode(&bytes, &p.display().to_string()).map_err(|e| {
-        if p.ends_with(FILE) && dir.join(PREV_FILE).exists() {
+        let damaged = !e.to_string().contains("format version");
+        if damaged && p.ends_with(FILE) && dir.join(PREV_FILE).exists() {
             InputError::Other(format!(
                 "{e}; the previous checkpoint {} may be intact: rename it to {FILE} to resume from it",
                 dir.join(PREV_FILE).display()

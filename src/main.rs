@@ -215,7 +215,12 @@ fn main() {
         Cmd::Bench(args) => bench::run(args),
     };
     if let Err(e) = res {
-        eprintln!("error: {e:#}");
+        if let Some(re) = e.downcast_ref::<RunError>() {
+            // its message already holds the OS error
+            eprintln!("error: {re}");
+        } else {
+            eprintln!("error: {e:#}");
+        }
         std::process::exit(exit_code(&e));
     }
 }
