@@ -288,6 +288,7 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
     assert_eq!(code, 0, "{out}");
     let d = tmp.path().join("crash");
     let ds = d.to_str().unwrap();
+    // CK_SEED=n changes the kill moments; CK_KEEP=1 keeps the directories
     let seed = std::env::var("CK_SEED")
         .ok()
         .and_then(|s| s.parse().ok())
