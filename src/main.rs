@@ -49,6 +49,17 @@ enum Cmd {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Continue an interrupted or crashed run from its latest checkpoint.
+    Resume {
+        /// The run directory (holds config.toml, manifest.json, checkpoint.bin).
+        dir: PathBuf,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// No progress bar.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// List the built-in presets.
     Presets,
     /// Print a preset (or config file) as a complete, commented TOML file.
@@ -193,6 +204,11 @@ fn main() {
             force,
             quiet,
         } => cmd_run(&preset_or_config, out, &set, threads, force, quiet),
+        Cmd::Resume {
+            dir,
+            threads,
+            quiet,
+        } => cmd_resume(&dir, threads, quiet),
         Cmd::Presets => {
             println!("{:<10} description", "preset");
             for (n, d) in PRESETS {
@@ -212,7 +228,12 @@ fn main() {
         Cmd::Export { what } => commands::export(what),
     };
     if let Err(e) = res {
-        eprintln!("error: {e:#}");
+        if let Some(re) = e.downcast_ref::<RunError>() {
+            // its message already holds the OS error
+            eprintln!("error: {re}");
+        } else {
+            eprintln!("error: {e:#}");
+        }
         std::process::exit(exit_code(&e));
     }
 }
@@ -228,16 +249,11 @@ fn cmd_run(
     let cfg = Config::load(preset_or_config, set)?;
     let threads = setup_threads(threads)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = stop.clone();
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
-    }
     let opts = RunOptions {
         force,
         threads,
         command: std::env::args().collect::<Vec<_>>().join(" "),
-        stop: Some(stop),
+        stop: Some(stop_flag(quiet)),
         scale_note: None,
     };
     if !quiet {
@@ -260,7 +276,80 @@ fn cmd_run(
     if let Some(b) = bar.bar.take() {
         b.finish();
     }
+    hint_resume(&res, &dir);
     let summary = res?;
     println!("\n{}", summary.to_text());
     Ok(())
+}
+
+/// The stop flag, set by the first SIGINT / SIGTERM: the run continues to
+/// the next output frame, writes a checkpoint there and stops. A second
+/// signal exits at once (the previous checkpoint stays valid).
+fn stop_flag(quiet: bool) -> Arc<AtomicBool> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        if s.swap(true, Ordering::SeqCst) {
+            eprintln!("\nsecond interrupt: exiting without a new checkpoint");
+            std::process::exit(130);
+        }
+        if !quiet {
+            eprintln!(
+                "\ninterrupt: writing a checkpoint at the next output frame, then stopping (interrupt again to exit at once)"
+            );
+        }
+    });
+    stop
+}
+
+fn cmd_resume(dir: &std::path::Path, threads: Option<usize>, quiet: bool) -> Result<()> {
+    let threads = setup_threads(threads)?;
+    let opts = RunOptions {
+        force: false,
+        threads,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        stop: Some(stop_flag(quiet)),
+        scale_note: None,
+    };
+    if !quiet {
+        eprintln!(
+            "bedload {}: resuming {} on {} threads",
+            env!("CARGO_PKG_VERSION"),
+            dir.display(),
+            threads
+        );
+    }
+    let mut bar = Bar::new(quiet);
+    let res = run::resume(dir, &opts, &mut bar);
+    if let Some(b) = bar.bar.take() {
+        b.finish();
+    }
+    hint_resume(&res, dir);
+    let summary = res?;
+    if summary.already_finished {
+        println!(
+            "run {} is already finished; nothing to do\n\n{}",
+            dir.display(),
+            summary.to_text()
+        );
+    } else {
+        println!("\n{}", summary.to_text());
+    }
+    Ok(())
+}
+
+/// After an interrupt or an I/O failure, say how to continue.
+fn hint_resume<T>(res: &std::result::Result<T, RunError>, dir: &std::path::Path) {
+    match res {
+        Err(RunError::Interrupted) => eprintln!(
+            "stopped: checkpoint written; continue with `bedload resume {}`",
+            dir.display()
+        ),
+        Err(RunError::Io { .. }) if dir.join(bedload::checkpoint::FILE).exists() => eprintln!(
+            "the last checkpoint in {} is intact: fix the problem, then `bedload resume {}`",
+            dir.display(),
+            dir.display()
+        ),
+        _ => {}
+    }
 }
