@@ -154,7 +154,11 @@ fn blow_up_stops_the_run_with_a_diagnosis() {
     let d = dir.path();
     // two grains closing at 60 m/s with a 20 us step: the first contact step
     // overlaps them by ~1 mm, far above guard.max_overlap_d50 = 0.05
-    std::fs::write(d.join("fast.csv"), "x,y,z,d,vx\n0.040,0.05,0.05,0.0071,30\n0.0482,0.05,0.05,0.0071,-30\n").unwrap();
+    std::fs::write(
+        d.join("fast.csv"),
+        "x,y,z,d,vx\n0.040,0.05,0.05,0.0071,30\n0.0482,0.05,0.05,0.0071,-30\n",
+    )
+    .unwrap();
     std::fs::write(
         d.join("fast.toml"),
         "[domain]\nlx = 0.1\nly = 0.1\nwall = false\ngravity = [0.0, 0.0, 0.0]\n\
@@ -164,8 +168,17 @@ fn blow_up_stops_the_run_with_a_diagnosis() {
     .unwrap();
     let (code, _, err) = bedload(&["run", "fast.toml", "--quiet", "--out", "blow"], d);
     assert_eq!(code, 1, "{err}");
-    assert!(err.contains("blew up") && err.contains("particles 0 and 1") && err.contains("d50"), "{err}");
-    let m: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(d.join("blow/manifest.json")).unwrap()).unwrap();
+    assert!(
+        err.contains("blew up") && err.contains("particles 0 and 1") && err.contains("d50"),
+        "{err}"
+    );
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("blow/manifest.json")).unwrap())
+            .unwrap();
     assert_eq!(m["status"], "failed");
-    assert!(m["reason"].as_str().unwrap().contains("step"), "{}", m["reason"]);
+    assert!(
+        m["reason"].as_str().unwrap().contains("step"),
+        "{}",
+        m["reason"]
+    );
 }

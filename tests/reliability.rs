@@ -67,6 +67,7 @@ fn opts(stop: Option<Arc<AtomicBool>>) -> RunOptions {
         threads: 1,
         command: "test".into(),
         stop,
+        scale_note: None,
     }
 }
 
