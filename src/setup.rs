@@ -146,6 +146,76 @@ pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io:
     crate::output::atomic_write(path, s.as_bytes())
 }
 
+/// A hash grid of cells at least `cell` wide, periodic in x and y, for the
+/// overlap checks of the fill and of particle files.
+struct PeriodicGrid {
+    nx: i64,
+    ny: i64,
+    wx: f64,
+    wy: f64,
+    wz: f64,
+    cells: std::collections::HashMap<(i64, i64, i64), Vec<usize>>,
+}
+
+impl PeriodicGrid {
+    fn new(lx: f64, ly: f64, cell: f64) -> Self {
+        let cell = cell.max(1e-12);
+        let nx = ((lx / cell).floor() as i64).max(1);
+        let ny = ((ly / cell).floor() as i64).max(1);
+        PeriodicGrid {
+            nx,
+            ny,
+            wx: lx / nx as f64,
+            wy: ly / ny as f64,
+            wz: cell,
+            cells: Default::default(),
+        }
+    }
+    fn key(&self, p: DVec3) -> (i64, i64, i64) {
+        (
+            ((p.x / self.wx).floor() as i64).rem_euclid(self.nx),
+            ((p.y / self.wy).floor() as i64).rem_euclid(self.ny),
+            (p.z / self.wz).floor() as i64,
+        )
+    }
+    fn insert(&mut self, p: DVec3, i: usize) {
+        let k = self.key(p);
+        self.cells.entry(k).or_default().push(i);
+    }
+    /// Calls `f(j)` for every stored index in the 27 cells around `p` until
+    /// `f` returns false; returns false if it was stopped.
+    fn visit_near(&self, p: DVec3, mut f: impl FnMut(usize) -> bool) -> bool {
+        let c = self.key(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let k = (
+                        (c.0 + dx).rem_euclid(self.nx),
+                        (c.1 + dy).rem_euclid(self.ny),
+                        c.2 + dz,
+                    );
+                    if let Some(v) = self.cells.get(&k) {
+                        for &j in v {
+                            if !f(j) {
+                                return false;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+/// Minimum-image separation vector a - b, periodic in x and y, m.
+fn min_image(a: DVec3, b: DVec3, lx: f64, ly: f64) -> DVec3 {
+    let mut d = a - b;
+    d.x -= lx * (d.x / lx).round();
+    d.y -= ly * (d.y / ly).round();
+    d
+}
+
 /// Check a particle set against the box: inside, above the wall, no large overlaps.
 pub fn check_particles(set: &ParticleSet, cfg: &Config, what: &str) -> Result<(), InputError> {
     let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
@@ -172,56 +242,31 @@ pub fn check_particles(set: &ParticleSet, cfg: &Config, what: &str) -> Result<()
             )));
         }
     }
-    // overlaps larger than the guard: brute force on a coarse grid
+    // overlaps larger than the guard, on a periodic hash grid
     let n = set.pos.len();
     let dmax = set.diameter.iter().cloned().fold(0.0, f64::max);
     let lim = cfg.guard.max_overlap_d50 * cfg.particles.size.d50;
-    let cell = dmax.max(1e-12);
-    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
+    let mut grid = PeriodicGrid::new(lx, ly, dmax);
     for (i, p) in set.pos.iter().enumerate() {
-        grid.entry((
-            (p.x / cell) as i64,
-            (p.y / cell) as i64,
-            (p.z / cell).floor() as i64,
-        ))
-        .or_default()
-        .push(i);
+        grid.insert(*p, i);
     }
-    let (nx, ny) = ((lx / cell) as i64 + 1, (ly / cell) as i64 + 1);
     for i in 0..n {
-        let p = set.pos[i];
-        let c = (
-            (p.x / cell) as i64,
-            (p.y / cell) as i64,
-            (p.z / cell).floor() as i64,
-        );
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let key = (
-                        (c.0 + dx).rem_euclid(nx),
-                        (c.1 + dy).rem_euclid(ny),
-                        c.2 + dz,
-                    );
-                    if let Some(v) = grid.get(&key) {
-                        for &j in v {
-                            if j <= i {
-                                continue;
-                            }
-                            let mut d = p - set.pos[j];
-                            d.x -= lx * (d.x / lx).round();
-                            d.y -= ly * (d.y / ly).round();
-                            let ov = 0.5 * (set.diameter[i] + set.diameter[j]) - d.length();
-                            if ov > lim {
-                                return Err(err(format!(
-                                    "particles {i} and {j} overlap by {:.3e} m (> guard.max_overlap_d50 * d50 = {lim:.3e} m)",
-                                    ov
-                                )));
-                            }
-                        }
-                    }
+        let mut found = None;
+        grid.visit_near(set.pos[i], |j| {
+            if j > i {
+                let ov = 0.5 * (set.diameter[i] + set.diameter[j])
+                    - min_image(set.pos[i], set.pos[j], lx, ly).length();
+                if ov > lim {
+                    found = Some((j, ov));
+                    return false;
                 }
             }
+            true
+        });
+        if let Some((j, ov)) = found {
+            return Err(err(format!(
+                "particles {i} and {j} overlap by {ov:.3e} m (> guard.max_overlap_d50 * d50 = {lim:.3e} m)"
+            )));
         }
     }
     Ok(())
@@ -258,13 +303,7 @@ pub fn fill(cfg: &Config) -> Result<State, InputError> {
         .sum();
     let mut height = vol / (cfg.settle.fill_solid_fraction * lx * ly);
     let dmax = d.iter().cloned().fold(0.0, f64::max);
-    let cell = dmax;
-    let (nx, ny) = (
-        (lx / cell).floor().max(1.0) as i64,
-        (ly / cell).floor().max(1.0) as i64,
-    );
-    let (wx, wy) = (lx / nx as f64, ly / ny as f64);
-    let mut grid: std::collections::HashMap<(i64, i64, i64), Vec<usize>> = Default::default();
+    let mut grid = PeriodicGrid::new(lx, ly, dmax);
     let mut pos: Vec<DVec3> = Vec::with_capacity(n);
     for (k, &dk) in d.iter().enumerate() {
         let rk = 0.5 * dk;
@@ -285,37 +324,12 @@ pub fn fill(cfg: &Config) -> Result<State, InputError> {
                 rng.gen::<f64>() * ly,
                 rk + rng.gen::<f64>() * (height - dk).max(0.0) + 0.01 * dmax,
             );
-            let c = (
-                (p.x / wx) as i64,
-                (p.y / wy) as i64,
-                (p.z / cell).floor() as i64,
-            );
-            let mut ok = true;
-            'outer: for dx in -1..=1 {
-                for dy in -1..=1 {
-                    for dz in -1..=1 {
-                        let key = (
-                            (c.0 + dx).rem_euclid(nx),
-                            (c.1 + dy).rem_euclid(ny),
-                            c.2 + dz,
-                        );
-                        if let Some(v) = grid.get(&key) {
-                            for &j in v {
-                                let mut dd = p - pos[j];
-                                dd.x -= lx * (dd.x / lx).round();
-                                dd.y -= ly * (dd.y / ly).round();
-                                let rs = rk + 0.5 * d[j];
-                                if dd.length_squared() < rs * rs {
-                                    ok = false;
-                                    break 'outer;
-                                }
-                            }
-                        }
-                    }
-                }
-            }
+            let ok = grid.visit_near(p, |j| {
+                let rs = rk + 0.5 * d[j];
+                min_image(p, pos[j], lx, ly).length_squared() >= rs * rs
+            });
             if ok {
-                grid.entry(c).or_default().push(k);
+                grid.insert(p, k);
                 pos.push(p);
                 break;
             }
