@@ -407,31 +407,38 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         stats
     }
 
+    /// Velocity Verlet half kick of every free particle, `v += dt/2 F/m'`,
+    /// `omega += dt/2 T/I` with the state's force and torque, followed (if
+    /// `drift`) by the drift `x += dt v`.
+    fn half_kick(&mut self, state: &mut State, drift: bool) {
+        let t0 = Instant::now();
+        let (inv_mt, inv_i) = (&self.props.inv_mt, &self.props.inv_i);
+        let (dt, hdt) = (self.dt, 0.5 * self.dt);
+        state
+            .pos
+            .par_iter_mut()
+            .zip(state.vel.par_iter_mut())
+            .zip(state.omega.par_iter_mut())
+            .zip(state.force.par_iter())
+            .zip(state.torque.par_iter())
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(k, ((((p, v), w), f), t))| {
+                if inv_mt[k] == 0.0 {
+                    return;
+                }
+                *v += hdt * inv_mt[k] * *f;
+                *w += hdt * inv_i[k] * *t;
+                if drift {
+                    *p += dt * *v;
+                }
+            });
+        self.times.add(Stage::Integrate, t0.elapsed());
+    }
+
     fn step_verlet(&mut self, state: &mut State) -> StepStats {
         let dt = self.dt;
-        let t0 = Instant::now();
-        {
-            let (inv_mt, inv_i) = (&self.props.inv_mt, &self.props.inv_i);
-            let hdt = 0.5 * dt;
-            state
-                .pos
-                .par_iter_mut()
-                .zip(state.vel.par_iter_mut())
-                .zip(state.omega.par_iter_mut())
-                .zip(state.force.par_iter())
-                .zip(state.torque.par_iter())
-                .enumerate()
-                .with_min_len(512)
-                .for_each(|(k, ((((p, v), w), f), t))| {
-                    if inv_mt[k] == 0.0 {
-                        return;
-                    }
-                    *v += hdt * inv_mt[k] * *f;
-                    *w += hdt * inv_i[k] * *t;
-                    *p += dt * *v;
-                });
-        }
-        self.times.add(Stage::Integrate, t0.elapsed());
+        self.half_kick(state, true);
         self.maybe_rebuild(state);
         let mut f = std::mem::take(&mut state.force);
         let mut t = std::mem::take(&mut state.torque);
@@ -448,27 +455,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         );
         state.force = f;
         state.torque = t;
-        let t0 = Instant::now();
-        {
-            let (inv_mt, inv_i) = (&self.props.inv_mt, &self.props.inv_i);
-            let hdt = 0.5 * dt;
-            state
-                .vel
-                .par_iter_mut()
-                .zip(state.omega.par_iter_mut())
-                .zip(state.force.par_iter())
-                .zip(state.torque.par_iter())
-                .enumerate()
-                .with_min_len(512)
-                .for_each(|(k, (((v, w), f), t))| {
-                    if inv_mt[k] == 0.0 {
-                        return;
-                    }
-                    *v += hdt * inv_mt[k] * *f;
-                    *w += hdt * inv_i[k] * *t;
-                });
-        }
-        self.times.add(Stage::Integrate, t0.elapsed());
+        self.half_kick(state, false);
         stats
     }
 
