@@ -194,8 +194,12 @@ fn ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
 
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()> {
     let ((x0, x1), (y0, y1)) = ranges(p);
+    // Shrink long titles (e.g. with a SCALED note) to fit the panel width.
+    let width = area.dim_in_pixel().0 as f64;
+    let chars = p.title.chars().count().max(1) as f64;
+    let title_size = (20.0f64).min((width - 24.0) / (0.56 * chars)).max(9.0);
     let mut chart = pe(ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", 20))
+        .caption(&p.title, ("sans-serif", title_size))
         .margin(12)
         .x_label_area_size(50)
         .y_label_area_size(80)
