@@ -1214,6 +1214,29 @@ fn fig3a(
     .render(&out.join("fig3a_q_star"))
 }
 
+/// Histogram points with heights in d50 and density per d50.
+fn density_per_d50(h: &Histogram, d50: f64) -> Vec<(f64, f64)> {
+    h.centres()
+        .iter()
+        .zip(&h.density)
+        .map(|(c, d)| (c / d50, d * d50))
+        .collect()
+}
+
+/// A fitted density (per m, of a height in m) drawn one bin beyond the
+/// histogram on each side, in d50 units.
+fn pdf_curve_per_d50(
+    h: &Histogram,
+    d50: f64,
+    n: usize,
+    pdf: impl Fn(f64) -> f64,
+) -> Vec<(f64, f64)> {
+    curve(h.lo - h.width, h.hi + h.width, n, |x| pdf(x) * d50)
+        .into_iter()
+        .map(|(x, y)| (x / d50, y))
+        .collect()
+}
+
 fn fig6(
     out: &Path,
     h: &Histogram,
@@ -1223,12 +1246,7 @@ fn fig6(
     tag: &str,
 ) -> Result<Vec<PathBuf>> {
     let d50 = s.run.d50;
-    let pts: Vec<(f64, f64)> = h
-        .centres()
-        .iter()
-        .zip(&h.density)
-        .map(|(c, d)| (c / d50, d * d50))
-        .collect();
+    let pts = density_per_d50(h, d50);
     let mut p = Panel::new(
         format!(
             "Fig. 6: bed heights, run {name}, tau* = {:.4}{tag}",
@@ -1243,9 +1261,7 @@ fn fig6(
         Kind::Points(pts),
     ));
     if let Some(g) = fit {
-        let (a, b) = (h.lo - h.width, h.hi + h.width);
-        let c = curve(a, b, 200, |x| stats::gaussian_pdf(x, g.mean, g.std) * d50);
-        let c: Vec<(f64, f64)> = c.into_iter().map(|(x, y)| (x / d50, y)).collect();
+        let c = pdf_curve_per_d50(h, d50, 200, |x| stats::gaussian_pdf(x, g.mean, g.std));
         p.series.push(Series::new(
             format!("Gaussian fit (eq. 4): s_eta/d50 = {:.3}", g.std / d50),
             colors::BLACK,
@@ -1270,12 +1286,7 @@ fn fig8(
     tag: &str,
 ) -> Result<Vec<PathBuf>> {
     let d50 = s.run.d50;
-    let pts: Vec<(f64, f64)> = h
-        .centres()
-        .iter()
-        .zip(&h.density)
-        .map(|(c, d)| (c / d50, d * d50))
-        .collect();
+    let pts = density_per_d50(h, d50);
     let mut p = Panel::new(
         format!(
             "Fig. 8: entrainment heights, run {name}, tau* = {:.4}{tag}",
@@ -1289,12 +1300,8 @@ fn fig8(
         colors::BLUE,
         Kind::Points(pts),
     ));
-    let (a, b) = (h.lo - h.width, h.hi + h.width);
     if let Some(g) = g {
-        let c: Vec<(f64, f64)> = curve(a, b, 200, |x| stats::gaussian_pdf(x, g.mean, g.std) * d50)
-            .into_iter()
-            .map(|(x, y)| (x / d50, y))
-            .collect();
+        let c = pdf_curve_per_d50(h, d50, 200, |x| stats::gaussian_pdf(x, g.mean, g.std));
         p.series.push(Series::new(
             format!(
                 "Gaussian (eq. 20b): z~_e/d50 = {:.3}, s_e/d50 = {:.3}",
@@ -1306,12 +1313,7 @@ fn fig8(
         ));
     }
     if let Some(l) = l {
-        let c: Vec<(f64, f64)> = curve(a, b, 400, |x| {
-            stats::laplace_pdf(x, l.offset, l.scale) * d50
-        })
-        .into_iter()
-        .map(|(x, y)| (x / d50, y))
-        .collect();
+        let c = pdf_curve_per_d50(h, d50, 400, |x| stats::laplace_pdf(x, l.offset, l.scale));
         p.series.push(Series::new(
             format!(
                 "exponential (eq. 20a, s = s_eta): z~_e/d50 = {:.3}",
