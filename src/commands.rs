@@ -441,7 +441,7 @@ fn plan_tasks(
         ov.extend(r.overrides.iter().map(|(k, v)| format!("{k}={v}")));
         let named = |e: InputError| input(format!("sweep run `{}`: {e}", r.label));
         let mut cfg = Config::load(&base, &ov).map_err(named)?;
-        let mut scale_note = None;
+        let mut scale_note = cfg.window_note(&base);
         if let Some(s) = scale {
             let (ts, t) = (cfg.time.spinup, cfg.time.duration);
             ov.push(format!("time.spinup={}", fmt_f(ts * s)));
@@ -554,12 +554,10 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         spec.name,
         n - to_run,
         sweep_dir.display(),
-        match &tasks.iter().find_map(|t| t.scale_note.clone()) {
-            Some(_) => format!(
-                "; SCALED: t_s and T x {}",
-                scale.unwrap_or(1.0)
-            ),
-            None => String::new(),
+        match (scale, tasks.iter().filter(|t| t.scale_note.is_some()).count()) {
+            (Some(s), _) => format!("; SCALED: t_s and T x {s}"),
+            (None, 0) => String::new(),
+            (None, k) => format!("; {k} run(s) with a changed window (marked in every output)"),
         }
     );
     for (i, t) in tasks.iter().enumerate() {

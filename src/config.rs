@@ -713,6 +713,23 @@ impl Config {
         }
     }
 
+    /// A note for a run whose statistics window differs from its base's
+    /// (`preset_or_path` loaded without overrides), e.g. a paper preset run
+    /// with a shorter t_s or T: recorded as the manifest's `scale_note`, so
+    /// that every table and figure made from the run says so. `None` when the
+    /// window is the base's, or when the base cannot be loaded.
+    pub fn window_note(&self, preset_or_path: &str) -> Option<String> {
+        let base = Config::load(preset_or_path, &[]).ok()?;
+        let (ts, t) = (base.time.spinup, base.time.duration);
+        if self.time.spinup == ts && self.time.duration == t {
+            return None;
+        }
+        Some(format!(
+            "changed window: t_s = {} s, T = {} s instead of {}'s {ts} s, {t} s",
+            self.time.spinup, self.time.duration, base.name
+        ))
+    }
+
     fn from_value(value: toml::Value, source_name: &str) -> Result<Config, InputError> {
         // A config that gives tau0 overrides the default tau_star.
         let gives_tau0 = value.get("flow").and_then(|f| f.get("tau0")).is_some();

@@ -254,7 +254,7 @@ fn cmd_run(
         threads,
         command: std::env::args().collect::<Vec<_>>().join(" "),
         stop: Some(stop_flag(quiet)),
-        scale_note: None,
+        scale_note: cfg.window_note(preset_or_config),
     };
     if !quiet {
         eprintln!(
