@@ -15,6 +15,9 @@ pub struct BenchArgs {
     /// Steps per repetition.
     #[arg(long, default_value_t = 2000)]
     steps: u64,
+    /// Untimed steps before the first repetition.
+    #[arg(long, default_value_t = 200)]
+    warmup: u64,
     /// Repetitions (the median is reported).
     #[arg(long, default_value_t = 3)]
     reps: usize,
@@ -30,6 +33,12 @@ pub struct BenchArgs {
     /// Config overrides (e.g. neighbor.skin_d50=0.2).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
+    /// Write the state after the last repetition as a particle CSV (the
+    /// format of bed.csv), to compare with another code run from the same
+    /// bed for the same number of steps (bench/lammps/compare.sh). Needs a
+    /// single integrator, fluid setting and thread count.
+    #[arg(long, value_name = "CSV")]
+    final_state: Option<PathBuf>,
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
@@ -44,6 +53,11 @@ pub fn run(a: BenchArgs) -> Result<()> {
         "off" => vec![false],
         _ => vec![false, true],
     };
+    if a.final_state.is_some() && (a.integrators.len() * fluids.len() * a.threads.len() != 1) {
+        anyhow::bail!(bedload::InputError::Other(
+            "--final-state needs one integrator, one fluid setting and one thread count".into()
+        ));
+    }
     println!(
         "{:<8} {:<6} {:>7} {:>12} {:>10} {:>8} {:>8} {:>8} {:>8} {:>8}",
         "integr.",
@@ -82,7 +96,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
                         stp.drag_on = true;
                     }
                     stp.init_forces(&mut st);
-                    for _ in 0..200 {
+                    for _ in 1..a.warmup {
                         stp.step(&mut st);
                     }
                     let stats = stp.step(&mut st);
@@ -110,6 +124,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
                         rates.push(a.steps as f64 * st.len() as f64 / el);
                         times.push(stp.times.clone());
                         builds = stp.nl.builds - b0;
+                    }
+                    if let Some(p) = &a.final_state {
+                        bedload::setup::write_particle_csv(p, &st, cfg.domain.lx, cfg.domain.ly)
+                            .with_context(|| format!("cannot write {}", p.display()))?;
                     }
                     Ok((rates, times, builds))
                 })?;

@@ -127,6 +127,10 @@ impl AnalysisArgs {
 pub struct AnalyzeArgs {
     /// Run directory (with manifest.json and snapshots/)
     run_dir: PathBuf,
+    /// Output directory [default: RUN_DIR/analysis] (e.g. to analyse one run
+    /// over several windows side by side)
+    #[arg(long, value_name = "DIR")]
+    out: Option<PathBuf>,
     #[command(flatten)]
     params: AnalysisArgs,
 }
@@ -161,10 +165,11 @@ fn check_run_dir(dir: &Path) -> Result<()> {
 pub fn analyze(a: AnalyzeArgs) -> Result<()> {
     let params = a.params.params()?;
     check_run_dir(&a.run_dir)?;
-    let s = analysis::analyze_run(&a.run_dir, &params)
+    let out = a.out.clone().unwrap_or_else(|| a.run_dir.join("analysis"));
+    let s = analysis::RunData::load(&a.run_dir)
+        .and_then(|run| analysis::analyze_data_to(&run, &params, &out))
         .with_context(|| format!("analysis of {}", a.run_dir.display()))?;
     print!("{}", s.to_text());
-    let out = a.run_dir.join("analysis");
     println!(
         "\n{} files in {}: {}",
         s.files.len(),
