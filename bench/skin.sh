@@ -7,6 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
 skins=("$@"); [ ${#skins[@]} -gt 0 ] || skins=(0.1 0.2 0.3 0.5)
+mkdir -p target/skin
 for s in "${skins[@]}"; do
   d=target/skin/skin-$s
   target/release/bedload run paper-3 --out "$d" --force --threads 1 --quiet \

@@ -126,6 +126,45 @@ fn run_analyze_and_export_vtk() {
     let png = std::fs::read(run.join("analysis/fig3a_q_star.png")).unwrap();
     assert_eq!(&png[1..4], b"PNG");
 
+    // another window into another directory: eq. 14 over [0.1, 0.15] s, and
+    // the default analysis left as it was
+    let before = std::fs::read(run.join("analysis/summary.json")).unwrap();
+    let (code, _, err) = bedload(
+        &[
+            "analyze",
+            "run",
+            "--t-start",
+            "0.1",
+            "--window",
+            "0.05",
+            "--entrain-dt",
+            "0.03",
+            "--no-figures",
+            "--out",
+            "run/w2",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "analyze --out failed: {err}");
+    assert_eq!(
+        std::fs::read(run.join("analysis/summary.json")).unwrap(),
+        before
+    );
+    let s2 = json(&run.join("w2/summary.json"));
+    let win2: Vec<f64> = rows
+        .iter()
+        .filter(|(t, _)| *t >= 0.1 - eps && *t <= 0.15 + eps)
+        .map(|r| r.1)
+        .collect();
+    assert_eq!(win2.len(), 6, "frames in [0.1, 0.15]");
+    let mean2 = win2.iter().sum::<f64>() / win2.len() as f64;
+    let q2 = s2["transport"]["q_star_mean"].as_f64().unwrap();
+    assert!(
+        (q2 - mean2).abs() <= 1e-5 * scale + 1e-12,
+        "windowed q*_T {q2} vs {mean2}"
+    );
+    assert!(!run.join("w2/fig3a_q_star.png").exists());
+
     // every analysis parameter is accepted
     let (code, _, err) = bedload(
         &[
