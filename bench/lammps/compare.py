@@ -47,6 +47,16 @@ def read_dump(p):
     return out
 
 
+def dist(p, q, lx, ly):
+    """Distance between two grain centres, periodic in x and y (minimum image), m."""
+    dx = p["x"] - q["x"]
+    dx -= lx * round(dx / lx)
+    dy = p["y"] - q["y"]
+    dy -= ly * round(dy / ly)
+    dz = p["z"] - q["z"]
+    return math.sqrt(dx * dx + dy * dy + dz * dz)
+
+
 def diagnostics(ps, lx, ly, rho):
     """Contacts (grain pairs with overlap > 0, not both fixed, periodic in x
     and y), mean and max overlap (in mean diameters), kinetic energy of the
@@ -75,12 +85,7 @@ def diagnostics(ps, lx, ly, rho):
                             pj = ps[j]
                             if pi["fixed"] and pj["fixed"]:
                                 continue
-                            dx = pi["x"] - pj["x"]
-                            dx -= lx * round(dx / lx)
-                            dy = pi["y"] - pj["y"]
-                            dy -= ly * round(dy / ly)
-                            dz = pi["z"] - pj["z"]
-                            ov = 0.5 * (pi["d"] + pj["d"]) - math.sqrt(dx * dx + dy * dy + dz * dz)
+                            ov = 0.5 * (pi["d"] + pj["d"]) - dist(pi, pj, lx, ly)
                             if ov > 0:
                                 overl.append(ov)
     # a pair can be seen twice when nx or ny < 3 (not the case for the paper's box)
@@ -108,12 +113,7 @@ def distances(a, b, lx, ly):
     for p, q in zip(a, b):
         if p["fixed"]:
             continue
-        dx = p["x"] - q["x"]
-        dx -= lx * round(dx / lx)
-        dy = p["y"] - q["y"]
-        dy -= ly * round(dy / ly)
-        dz = p["z"] - q["z"]
-        out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
+        out.append(dist(p, q, lx, ly))
     return out
 
 
