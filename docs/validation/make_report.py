@@ -348,6 +348,15 @@ def main():
     w(f"| s_e does not depend on tau* | slope d(s_e/d50)/d tau* ± SE; mean s_e/d50 | {b2:.2f} ± {sb2:.2f}; "
       f"{statistics.mean(se_):.3f} | about constant, 0.24-0.28 | "
       f"{'reproduced' if abs(b2) <= 2 * sb2 else 'not reproduced'} (criterion: slope within 2 SE of 0) |")
+    zabs = [val(summ[l], "z_e_d50") for l in fit_labels]
+    b3, sb3 = slope_se(taus, zabs)
+    w(f"| the peak entrainment height rises with tau* | slope d(z~_e/d50)/d tau* ± SE (negative: higher) | "
+      f"{b3:.2f} ± {sb3:.2f} | rises (z~_e from -0.46 to -0.77 d50) | "
+      f"{'reproduced' if b3 < -2 * sb3 else 'not reproduced'} (criterion: slope < -2 SE) |")
+    fits = [summ[l]["entrainment"].get("better_fit") for l in fit_labels]
+    ng = sum(1 for f_ in fits if f_ == "gaussian")
+    w(f"| entrainment heights are Gaussian, not Laplace (eq. 20a) | runs where the Gaussian fits better | "
+      f"{ng} of {len(fits)} | all | {'reproduced' if ng == len(fits) else ('mostly' if ng > len(fits) / 2 else 'not reproduced')} |")
     mz = statistics.mean(zes)
     w(f"| peak entrainment about 2 s_eta above the mean bed | mean z~_e/s_eta over the runs | {mz:.2f} "
       f"(range {min(zes):.2f} to {max(zes):.2f}) | -1.55 to -2.18 | "
