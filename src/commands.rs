@@ -293,6 +293,9 @@ struct Task {
     finished: bool,
     /// Redone from its own earlier bed.csv.
     reuses_own_bed: bool,
+    /// Unfinished, with a checkpoint and the same config: continued from
+    /// the checkpoint (as `bedload resume`) instead of redone.
+    resumable: bool,
     scale_note: Option<String>,
 }
 
@@ -464,6 +467,7 @@ fn plan_tasks(
             dir: r.dir.clone(),
             bed_from: None,
             reuses_own_bed: false,
+            resumable: false,
             scale_note,
         });
         loaded.push((base, ov));
@@ -506,6 +510,11 @@ fn plan_tasks(
         ov.push(format!("particles.bed={}", toml_str(&bed)));
         tasks[i].cfg = Config::load(base, ov)
             .map_err(|e| input(format!("sweep run `{}`: {e}", tasks[i].label)))?;
+    }
+    for t in tasks.iter_mut() {
+        t.resumable = !t.finished
+            && t.dir.join(bedload::checkpoint::FILE).is_file()
+            && same_config(&t.dir, &t.cfg);
     }
     Ok(tasks)
 }
@@ -580,6 +589,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
                 "finished with a DIFFERENT config, kept (delete the directory to redo it)"
                     .to_string()
             }
+        } else if t.resumable {
+            "unfinished: continues from its checkpoint".into()
         } else if t.dir.join("manifest.json").exists() {
             "unfinished: redone from scratch".into()
         } else {
@@ -613,7 +624,8 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     }
     let mut bed_ready = vec![false; n];
     for (i, t) in tasks.iter().enumerate() {
-        bed_ready[i] = t.finished && t.dir.join("bed.csv").is_file();
+        // a resumable run's bed.csv is final: it is written once settling ends
+        bed_ready[i] = (t.finished || t.resumable) && t.dir.join("bed.csv").is_file();
     }
     let shared = Arc::new(Shared {
         states: Mutex::new((vec![TaskState::Pending; n], bed_ready)),
@@ -794,8 +806,31 @@ fn run_one(
     tag: &str,
 ) -> Result<Summary> {
     let t0 = Instant::now();
+    let opts = RunOptions {
+        force: true,
+        threads,
+        command: format!("{command} [run {}]", t.label),
+        stop: Some(stop.clone()),
+        scale_note: t.scale_note.clone(),
+    };
+    let mut obs = SweepObs {
+        shared: shared.clone(),
+        idx,
+        tag: tag.to_string(),
+    };
     if t.finished {
         eprintln!("{tag} already finished, not redone; analysing");
+    } else if t.resumable {
+        eprintln!(
+            "{tag} resuming from its checkpoint ({threads} thread{}) -> {}",
+            if threads == 1 { "" } else { "s" },
+            t.dir.display()
+        );
+        let r = run::resume(&t.dir, &opts, &mut obs)?;
+        eprintln!(
+            "{tag} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",
+            r.wall_seconds, r.q_star_mean
+        );
     } else {
         eprintln!(
             "{tag} started (N = {}, tau* = {:.4}, {threads} thread{}) -> {}",
@@ -804,18 +839,6 @@ fn run_one(
             if threads == 1 { "" } else { "s" },
             t.dir.display()
         );
-        let opts = RunOptions {
-            force: true,
-            threads,
-            command: format!("{command} [run {}]", t.label),
-            stop: Some(stop.clone()),
-            scale_note: t.scale_note.clone(),
-        };
-        let mut obs = SweepObs {
-            shared: shared.clone(),
-            idx,
-            tag: tag.to_string(),
-        };
         let r = run::run(&t.cfg, &t.dir, &opts, &mut obs)?;
         eprintln!(
             "{tag} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",

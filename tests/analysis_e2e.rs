@@ -308,16 +308,35 @@ set = { "flow.tau_star" = 0.15 }
     assert!(!err.contains("started ("), "a run was redone: {err}");
     assert!(err.contains("already finished"), "{err}");
 
-    // an unfinished run is redone from scratch, from the shared bed
+    // an unfinished run with a checkpoint is continued from it, not redone,
+    // and gives the same outputs
     let mp = sw.join("lo/manifest.json");
-    let m = std::fs::read_to_string(&mp).unwrap();
-    std::fs::write(
-        &mp,
-        m.replace("\"status\": \"finished\"", "\"status\": \"interrupted\""),
-    )
-    .unwrap();
+    let series_before = std::fs::read(sw.join("lo/series.csv")).unwrap();
+    let interrupt = || {
+        let m = std::fs::read_to_string(&mp).unwrap();
+        std::fs::write(
+            &mp,
+            m.replace("\"status\": \"finished\"", "\"status\": \"interrupted\""),
+        )
+        .unwrap();
+    };
+    interrupt();
     let (code, out, err) = bedload(&args, d);
     assert_eq!(code, 0, "resume failed: {err}\n{out}");
+    assert!(err.contains("continues from its checkpoint"), "{err}");
+    assert!(err.contains("run lo: resuming"), "{err}");
+    assert_eq!(json(&mp)["status"].as_str(), Some("finished"));
+    assert_eq!((started("hi"), started("lo")), before);
+    assert_eq!(
+        std::fs::read(sw.join("lo/series.csv")).unwrap(),
+        series_before
+    );
+
+    // without a checkpoint it is redone from scratch, from the shared bed
+    interrupt();
+    std::fs::remove_file(sw.join("lo/checkpoint.bin")).unwrap();
+    let (code, out, err) = bedload(&args, d);
+    assert_eq!(code, 0, "redo failed: {err}\n{out}");
     assert_eq!(started("hi"), before.0);
     assert_eq!(
         json(&mp)["status"].as_str(),
@@ -325,6 +344,10 @@ set = { "flow.tau_star" = 0.15 }
         "lo not redone"
     );
     assert!(err.contains("run lo: started"), "{err}");
+    assert_eq!(
+        std::fs::read(sw.join("lo/series.csv")).unwrap(),
+        series_before
+    );
 }
 
 #[test]
