@@ -15,7 +15,7 @@ pub struct BenchArgs {
     /// Steps per repetition.
     #[arg(long, default_value_t = 2000)]
     steps: u64,
-    /// Untimed steps before the first repetition.
+    /// Untimed steps before the first repetition (at least 1 is taken).
     #[arg(long, default_value_t = 200)]
     warmup: u64,
     /// Repetitions (the median is reported).

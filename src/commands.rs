@@ -820,26 +820,26 @@ fn run_one(
     };
     if t.finished {
         eprintln!("{tag} already finished, not redone; analysing");
-    } else if t.resumable {
-        eprintln!(
-            "{tag} resuming from its checkpoint ({threads} thread{}) -> {}",
-            if threads == 1 { "" } else { "s" },
-            t.dir.display()
-        );
-        let r = run::resume(&t.dir, &opts, &mut obs)?;
-        eprintln!(
-            "{tag} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",
-            r.wall_seconds, r.q_star_mean
-        );
     } else {
+        let (how, threads_s) = (
+            if t.resumable {
+                "resuming from its checkpoint"
+            } else {
+                "started"
+            },
+            if threads == 1 { "" } else { "s" },
+        );
         eprintln!(
-            "{tag} started (N = {}, tau* = {:.4}, {threads} thread{}) -> {}",
+            "{tag} {how} (N = {}, tau* = {:.4}, {threads} thread{threads_s}) -> {}",
             t.cfg.particles.n,
             t.cfg.tau_star(),
-            if threads == 1 { "" } else { "s" },
             t.dir.display()
         );
-        let r = run::run(&t.cfg, &t.dir, &opts, &mut obs)?;
+        let r = if t.resumable {
+            run::resume(&t.dir, &opts, &mut obs)?
+        } else {
+            run::run(&t.cfg, &t.dir, &opts, &mut obs)?
+        };
         eprintln!(
             "{tag} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",
             r.wall_seconds, r.q_star_mean
