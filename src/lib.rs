@@ -4,32 +4,31 @@
 //! Ghasemi, Borhani, Viparelli & Hill, "Computational Simulations of Bed
 //! Surface Variability and Particle Entrainment in a Gravel-bed River".
 //!
-//! Spheres interact through Hertz-Mindlin contacts with Tsuji damping and
-//! Coulomb friction ([`contact`]), in a box periodic in x and y above a flat
-//! wall ([`neighbor`]), driven by a one-way coupled log-law flow with drag,
-//! shielding, buoyancy and added mass ([`fluid`]), integrated by RK4 or
-//! velocity Verlet ([`stepper`]). [`run`] drives the paper's protocol and
-//! writes a run directory ([`output`]). All quantities are SI.
+//! The layers, from the bottom up (each imports only the ones above it in
+//! this list):
 //!
-//! The library never prints; it logs through `tracing` and reports progress
-//! through [`run::Observer`].
+//! - [`laws`]: the physics as pure functions (contacts, drag, log law,
+//!   shielding, size distributions);
+//! - [`config`]: the versioned TOML configuration, presets and checks;
+//! - [`engine`]: the state, neighbour search, force assembly, integrators;
+//! - [`io`]: run directories, manifest, series, snapshots, checkpoints, VTK;
+//! - [`protocol`]: fill, settle, roughen, flow; the run driver;
+//! - [`analysis`]: the paper's statistics, tables and figures;
+//! - [`sweep`]: many runs on one bed.
+//!
+//! All quantities are SI. The library never prints; it logs through
+//! `tracing` and reports progress through [`protocol::run::Observer`].
 
 pub mod analysis;
-pub mod checkpoint;
 pub mod config;
-pub mod contact;
+pub mod engine;
 pub mod error;
-pub mod fluid;
-pub mod neighbor;
-pub mod npy;
-pub mod output;
-pub mod run;
-pub mod setup;
-pub mod sizes;
-pub mod state;
-pub mod stepper;
+pub mod io;
+pub mod laws;
+pub mod protocol;
+pub mod sweep;
 
 pub use config::Config;
+pub use engine::state::State;
+pub use engine::stepper::Stepper;
 pub use error::{InputError, RunError};
-pub use state::State;
-pub use stepper::Stepper;

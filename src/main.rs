@@ -2,9 +2,9 @@
 
 use anyhow::Result;
 use bedload::config::{Config, PRESETS};
+use bedload::engine::state::Phase;
 use bedload::error::{InputError, RunError};
-use bedload::run::{self, Observer, Progress, RunOptions};
-use bedload::state::Phase;
+use bedload::protocol::run::{self, Observer, Progress, RunOptions};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
@@ -12,8 +12,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-mod bench;
-mod commands;
+mod cli;
+use cli::{bench, commands};
 
 #[derive(Parser)]
 #[command(
@@ -345,7 +345,7 @@ fn hint_resume<T>(res: &std::result::Result<T, RunError>, dir: &std::path::Path)
             "stopped: checkpoint written; continue with `bedload resume {}`",
             dir.display()
         ),
-        Err(RunError::Io { .. }) if dir.join(bedload::checkpoint::FILE).exists() => eprintln!(
+        Err(RunError::Io { .. }) if dir.join(bedload::io::checkpoint::FILE).exists() => eprintln!(
             "the last checkpoint in {} is intact: fix the problem, then `bedload resume {}`",
             dir.display(),
             dir.display()

@@ -1,8 +1,8 @@
 //! The standard settled bed: 3000 grains, fill, settle, roughen.
 
 use bedload::config::Config;
-use bedload::run::{self, RunOptions, Silent};
-use bedload::setup::read_particle_csv;
+use bedload::protocol::run::{self, RunOptions, Silent};
+use bedload::protocol::setup::read_particle_csv;
 
 #[test]
 fn settled_3000_grain_bed_has_plausible_packing_and_height() {

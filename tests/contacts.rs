@@ -3,8 +3,8 @@
 
 mod common;
 use bedload::config::IntegratorKind;
-use bedload::contact::{hertz_contact_time, restitution_from_alpha, Material};
-use bedload::stepper::Stepper;
+use bedload::engine::stepper::Stepper;
+use bedload::laws::contact::{hertz_contact_time, restitution_from_alpha, Material};
 use common::*;
 use glam::DVec3;
 

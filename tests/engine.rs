@@ -2,8 +2,8 @@
 
 mod common;
 use bedload::config::{Config, IntegratorKind};
-use bedload::run::initial_state;
-use bedload::stepper::Stepper;
+use bedload::engine::stepper::Stepper;
+use bedload::protocol::run::initial_state;
 use common::*;
 use glam::DVec3;
 
@@ -130,7 +130,7 @@ fn bit_identical_for_1_2_4_threads() {
 
 #[test]
 fn a_run_on_a_saved_bed_repeats_the_settling_run_exactly() {
-    use bedload::run::{run, RunOptions, Silent};
+    use bedload::protocol::run::{run, RunOptions, Silent};
     let dir = tempfile::tempdir().unwrap();
     let mut cfg = small_bed_config(IntegratorKind::Verlet);
     cfg.particles.n = 300;

@@ -3,8 +3,9 @@
 
 mod common;
 use bedload::config::{Config, IntegratorKind};
-use bedload::fluid::{shielding_factor, FluidForcing, LogLawFlow};
-use bedload::stepper::Stepper;
+use bedload::engine::fluid::{FluidForcing, LogLawFlow};
+use bedload::engine::stepper::Stepper;
+use bedload::laws::fluid::shielding_factor;
 use common::*;
 use glam::DVec3;
 

@@ -3,11 +3,11 @@
 //! resumed, give outputs byte-identical to an uninterrupted run; the thread
 //! count changes nothing; bad input gives exit code 2 and touches nothing.
 
-use bedload::checkpoint;
 use bedload::config::{Config, IntegratorKind, Precision};
-use bedload::output::{Manifest, Status};
-use bedload::run::{self, Observer, Progress, RunOptions, Silent};
-use bedload::state::Phase;
+use bedload::engine::state::Phase;
+use bedload::io::checkpoint;
+use bedload::io::output::{Manifest, Status};
+use bedload::protocol::run::{self, Observer, Progress, RunOptions, Silent};
 use bedload::RunError;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
@@ -279,6 +279,7 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
     std::fs::write(&cfg_path, cfg.to_commented_toml()).unwrap();
     let cfg_s = cfg_path.to_str().unwrap();
     let reference = tmp.path().join("ref");
+    let t_ref = std::time::Instant::now();
     let (code, out) = bedload(&[
         "run",
         cfg_s,
@@ -287,6 +288,8 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
         reference.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{out}");
+    // kill moments scale with how long the run takes on this machine now
+    let t_ref = t_ref.elapsed().as_secs_f64();
     let d = tmp.path().join("crash");
     let ds = d.to_str().unwrap();
     // CK_SEED=n changes the kill moments; CK_KEEP=1 keeps the directories
@@ -328,7 +331,7 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
             );
             break;
         }
-        std::thread::sleep(Duration::from_millis(rng.gen_range(150..900)));
+        std::thread::sleep(Duration::from_secs_f64(t_ref * rng.gen_range(0.1..0.6)));
         if child.try_wait().unwrap().is_some() {
             continue;
         }

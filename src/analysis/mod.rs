@@ -7,8 +7,6 @@
 //! - [`single`]: per-run analysis ([`analyze_run`], [`AnalysisParams`],
 //!   [`Summary`]) with the CSVs and Figs. 3a, 5, 6, 8.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
-//! - [`sweep`]: sweep specifications and planning.
-//! - [`vtk`]: ParaView export.
 //! - [`paper`]: the paper's runs, results and the published relations.
 //!
 //! See docs/analysis.md for every definition, default and output file.
@@ -24,14 +22,10 @@ mod png;
 pub mod run;
 pub mod single;
 pub mod stats;
-pub mod sweep;
-pub mod vtk;
 
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
 pub use run::{is_run_finished, run_status, Manifest, RunData};
 pub use single::{analyze_data, analyze_data_to, analyze_run, AnalysisParams, HeightRef, Summary};
-pub use sweep::{plan, RunRequest, SweepSpec};
-pub use vtk::{export_vtk, export_vtk_with, VtkExport};
 
 #[cfg(test)]
 mod tests;

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-use crate::npy;
+use crate::io::npy;
 
 /// The manifest keys the analysis needs (SI units). Unknown keys are
 /// ignored. Each key is looked up at the top level of `manifest.json` and,

@@ -12,7 +12,8 @@ use super::single::{
     window_frames, HeightRef,
 };
 use super::*;
-use crate::npy::{self, Dtype, NpyAppender};
+use crate::io::npy::{self, Dtype, NpyAppender};
+use crate::io::vtk::{export_vtk, export_vtk_with};
 
 const D50: f64 = 0.0071;
 const LX: f64 = 0.35;

@@ -2,7 +2,7 @@
 //! Helpers shared by the integration tests.
 
 use bedload::config::{Config, IntegratorKind, Profile};
-use bedload::state::State;
+use bedload::engine::state::State;
 use glam::DVec3;
 use rand::SeedableRng;
 

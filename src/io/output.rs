@@ -2,8 +2,8 @@
 //! `docs/output.md`). Output sinks implement [`OutputSink`].
 
 use crate::config::Precision;
-use crate::npy::{self, Dtype, NpyAppender};
-use crate::state::State;
+use crate::engine::state::State;
+use crate::io::npy::{self, Dtype, NpyAppender};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::Write;

@@ -7,9 +7,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use super::run::RunData;
-use super::single::{threshold_velocity, AnalysisParams};
-use crate::npy;
+use crate::analysis::run::RunData;
+use crate::analysis::single::{threshold_velocity, AnalysisParams};
+use crate::io::npy;
 
 /// What [`export_vtk`] wrote.
 #[derive(Debug, Clone, PartialEq)]

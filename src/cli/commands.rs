@@ -1,13 +1,15 @@
 //! The analysis subcommands of the CLI: `analyze`, `sweep` and `export vtk`
 //! (docs/analysis.md). A thin layer over `bedload::analysis` and
-//! `bedload::run`; bad input is a [`InputError`] (exit code 2).
+//! `bedload::protocol::run`; bad input is a [`InputError`] (exit code 2).
 
 use anyhow::{Context, Result};
-use bedload::analysis::{self, AnalysisParams, HeightRef, Summary, SweepSpec};
+use bedload::analysis::{self, AnalysisParams, HeightRef, Summary};
 use bedload::config::Config;
+use bedload::engine::state::Phase;
 use bedload::error::{InputError, RunError};
-use bedload::run::{self, Observer, RunOptions};
-use bedload::state::Phase;
+use bedload::io::vtk;
+use bedload::protocol::run::{self, Observer, RunOptions};
+use bedload::sweep::{self, SweepSpec};
 use clap::{ArgGroup, Args, Subcommand, ValueEnum};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -233,7 +235,7 @@ pub fn export(cmd: ExportCmd) -> Result<()> {
                 ..AnalysisParams::default()
             };
             let every = usize::try_from(a.every).unwrap_or(usize::MAX);
-            let e = analysis::export_vtk_with(&a.run_dir, &out, &params, every)
+            let e = vtk::export_vtk_with(&a.run_dir, &out, &params, every)
                 .with_context(|| format!("VTK export of {}", a.run_dir.display()))?;
             println!(
                 "wrote {} frames (.vtp) and {} (u_th = {:.4} m/s for `moving`); open the .pvd in ParaView (docs/analysis.md)",
@@ -439,7 +441,7 @@ fn plan_tasks(
     sweep_dir: &Path,
     scale: Option<f64>,
 ) -> Result<Vec<Task>> {
-    let reqs = analysis::plan(spec, sweep_dir);
+    let reqs = sweep::plan(spec, sweep_dir);
     let mut tasks: Vec<Task> = Vec::with_capacity(reqs.len());
     // (base, overrides) of each run, to reload it with a bed
     let mut loaded: Vec<(String, Vec<String>)> = Vec::with_capacity(reqs.len());
@@ -513,7 +515,7 @@ fn plan_tasks(
     }
     for t in tasks.iter_mut() {
         t.resumable = !t.finished
-            && t.dir.join(bedload::checkpoint::FILE).is_file()
+            && t.dir.join(bedload::io::checkpoint::FILE).is_file()
             && same_config(&t.dir, &t.cfg);
     }
     Ok(tasks)
@@ -613,7 +615,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .map_err(|e| RunError::io(&sweep_dir, e))
         .context("sweep directory")?;
     if let Ok(t) = toml::to_string(&spec) {
-        let _ = bedload::output::atomic_write(&sweep_dir.join("sweep.toml"), t.as_bytes());
+        let _ = bedload::io::output::atomic_write(&sweep_dir.join("sweep.toml"), t.as_bytes());
     }
 
     // ---- run

@@ -1,7 +1,7 @@
 //! The simulation state: everything a checkpoint holds, in plain
 //! serialisable structs. Steppers keep only scratch buffers.
 
-use crate::fluid::BedTracker;
+use crate::engine::tracker::BedTracker;
 use glam::DVec3;
 use rand_pcg::Pcg64;
 use serde::{Deserialize, Serialize};

@@ -2,18 +2,18 @@
 //! save the bed, flow) with outputs, the blow-up guard, stage timing and
 //! progress reporting through an [`Observer`].
 
-use crate::checkpoint::{self, DriverState};
 use crate::config::{Config, IntegratorKind, WallKind};
-use crate::contact::{hertz_contact_time, Material};
+use crate::engine::state::{Phase, State};
+use crate::engine::stepper::{Stage, StageTimes, StepStats, Stepper};
+use crate::engine::tracker::tracker_counts;
 use crate::error::{InputError, RunError};
-use crate::fluid::tracker_counts;
-use crate::output::{
+use crate::io::checkpoint::{self, DriverState};
+use crate::io::output::{
     self, Manifest, OutputSink, RunPaths, SeriesCsv, SeriesRow, Snapshots, Status,
 };
-use crate::setup;
-use crate::sizes;
-use crate::state::{Phase, State};
-use crate::stepper::{Stage, StageTimes, StepStats, Stepper};
+use crate::laws::contact::{hertz_contact_time, Material};
+use crate::laws::sizes;
+use crate::protocol::setup;
 use std::path::Path;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -587,7 +587,7 @@ fn check_outputs(cfg: &Config, paths: &RunPaths, st: &State) -> Result<(), Input
     if cfg.output.snapshots {
         for f in ["time.npy", "pos.npy", "image.npy", "vel.npy", "omega.npy"] {
             let p = paths.snapshots().join(f);
-            let frames = crate::npy::read_header(&p)
+            let frames = crate::io::npy::read_header(&p)
                 .map(|h| h.shape.first().copied().unwrap_or(0))
                 .map_err(|e| InputError::Other(format!("cannot resume: {}: {e}", p.display())))?;
             if frames < need {

@@ -6,6 +6,7 @@
 //! rejected. All quantities are SI.
 
 use crate::error::InputError;
+use crate::laws::sizes::{number_median, Lognormal};
 use serde::{Deserialize, Serialize};
 
 /// Current config format version.
@@ -315,6 +316,27 @@ impl Default for Particles {
             size: Size::default(),
             bed: String::new(),
             initial: String::new(),
+        }
+    }
+}
+
+impl Size {
+    /// The lognormal law these keys describe (`median` by number).
+    pub fn lognormal(&self) -> Lognormal {
+        Lognormal {
+            median: number_median(self.d50, self.sigma_g, self.weighting == Weighting::Volume),
+            sigma_g: self.sigma_g,
+            truncation: self.truncation,
+        }
+    }
+
+    /// Draw `n` diameters, m (the list repeats cyclically).
+    pub fn draw(&self, n: usize, rng: &mut rand_pcg::Pcg64) -> Vec<f64> {
+        match self.distribution {
+            SizeDistribution::List => (0..n)
+                .map(|i| self.diameters[i % self.diameters.len()])
+                .collect(),
+            SizeDistribution::Lognormal => self.lognormal().draw(n, rng),
         }
     }
 }
@@ -1008,9 +1030,7 @@ impl Config {
         let s = &self.particles.size;
         match s.distribution {
             SizeDistribution::List => s.diameters.iter().cloned().fold(0.0, f64::max),
-            SizeDistribution::Lognormal => {
-                crate::sizes::number_median(s) * (s.truncation * s.sigma_g.ln()).exp()
-            }
+            SizeDistribution::Lognormal => s.lognormal().max_diameter(),
         }
     }
 
@@ -1027,7 +1047,7 @@ impl Config {
                     / s.diameters.len() as f64
             }
             SizeDistribution::Lognormal => {
-                let dm = crate::sizes::number_median(s);
+                let dm = s.lognormal().median;
                 let ls = s.sigma_g.ln();
                 std::f64::consts::PI / 6.0 * dm.powi(3) * (4.5 * ls * ls).exp()
             }

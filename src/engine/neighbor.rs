@@ -11,9 +11,9 @@
 //!   was rebuilt. Tangential springs are carried from the old list to the new
 //!   one by a merge over this order.
 //! * The same cell list gives each particle its first upstream neighbour for
-//!   the shielding model (see [`crate::fluid`]).
+//!   the shielding model (see [`crate::engine::fluid`]).
 
-use crate::contact::PairCoeffs;
+use crate::laws::contact::PairCoeffs;
 use glam::DVec3;
 use rayon::prelude::*;
 

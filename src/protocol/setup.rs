@@ -1,9 +1,8 @@
 //! Initial states: random fill, particle CSV files (scenes and saved beds).
 
 use crate::config::Config;
+use crate::engine::state::State;
 use crate::error::InputError;
-use crate::sizes;
-use crate::state::State;
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64;
@@ -143,7 +142,7 @@ pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io:
             st.fixed[i] as u8
         );
     }
-    crate::output::atomic_write(path, s.as_bytes())
+    crate::io::output::atomic_write(path, s.as_bytes())
 }
 
 /// A hash grid of cells at least `cell` wide, periodic in x and y, for the
@@ -291,7 +290,7 @@ pub fn state_from_set(set: ParticleSet, seed: u64) -> State {
 pub fn fill(cfg: &Config) -> Result<State, InputError> {
     let mut rng = Pcg64::seed_from_u64(cfg.seed);
     let n = cfg.particles.n;
-    let mut d = sizes::draw_diameters(&cfg.particles.size, n, &mut rng);
+    let mut d = cfg.particles.size.draw(n, &mut rng);
     // place large grains first (better packing), keep the order canonical
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| d[b].total_cmp(&d[a]).then(a.cmp(&b)));

@@ -20,10 +20,11 @@
 //! `s = s0 + h/6 (v_t1 + 2 v_t2 + 2 v_t3 + v_t4)`.
 
 use crate::config::{Config, IntegratorKind, WallKind};
-use crate::contact::{rotate_into_plane, ContactModel, HertzMindlin, Material, PairCoeffs};
-use crate::fluid::{shielding_factor, FluidForcing, LogLawFlow};
-use crate::neighbor::{Geometry, NeighborList, NONE};
-use crate::state::State;
+use crate::engine::fluid::{FluidForcing, LogLawFlow};
+use crate::engine::neighbor::{Geometry, NeighborList, NONE};
+use crate::engine::state::State;
+use crate::laws::contact::{rotate_into_plane, ContactModel, HertzMindlin, Material, PairCoeffs};
+use crate::laws::fluid::shielding_factor;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::time::{Duration, Instant};
@@ -614,7 +615,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         let t0 = Instant::now();
         let contact = &self.contact;
         let (npairs_touch, max_pair) = {
-            let kernel = |p: &mut crate::neighbor::Pair,
+            let kernel = |p: &mut crate::engine::neighbor::Pair,
                           o: &mut PairOut,
                           r: Option<&mut Rk4Hist>|
              -> (usize, f64) {

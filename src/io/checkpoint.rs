@@ -13,8 +13,8 @@
 //! | 8 | FNV-1a 64 hash of the payload |
 //! | ... | payload: [`Checkpoint`] as postcard bytes |
 
+use crate::engine::state::State;
 use crate::error::InputError;
-use crate::state::State;
 use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::Write;

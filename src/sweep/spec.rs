@@ -1,3 +1,4 @@
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 //! Sweep specifications: a list of runs to make from one base configuration
 //! with per-run overrides (parsing and planning only; the engine runs them).
 //!
@@ -20,7 +21,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-pub use super::run::{is_run_finished, run_status};
+pub use crate::analysis::run::{is_run_finished, run_status};
 
 /// Supported `version` of the sweep file format.
 pub const SWEEP_VERSION: u32 = 1;
@@ -132,7 +133,7 @@ impl SweepSpec {
                 name: "paper".into(),
                 base: "paper-3".into(),
                 scale_run: None,
-                runs: super::paper::TABLE2
+                runs: crate::analysis::paper::TABLE2
                     .iter()
                     .map(|r| SweepRun {
                         label: r.run.into(),

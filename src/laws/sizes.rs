@@ -8,18 +8,53 @@
 //! sigma_g = 1.2). Normal deviates come from a Box-Muller transform written
 //! with `libm`, so the same seed gives the same sizes on every platform.
 
-use crate::config::{Size, SizeDistribution, Weighting};
 use rand::Rng;
 use rand_pcg::Pcg64;
 
-/// Median of the number-weighted distribution, m.
-pub fn number_median(s: &Size) -> f64 {
-    match s.weighting {
-        Weighting::Number => s.d50,
-        Weighting::Volume => {
-            let l = s.sigma_g.ln();
-            s.d50 * (-3.0 * l * l).exp()
+/// Number-weighted median of a lognormal whose median `d50` (m) is taken
+/// by volume (`by_volume`, a sieve median) or by number: `d50 exp(-3 ln^2
+/// sigma_g)` or `d50`, m.
+pub fn number_median(d50: f64, sigma_g: f64, by_volume: bool) -> f64 {
+    if by_volume {
+        let l = sigma_g.ln();
+        d50 * (-3.0 * l * l).exp()
+    } else {
+        d50
+    }
+}
+
+/// A truncated lognormal distribution of diameters.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lognormal {
+    /// Number-weighted median, m.
+    pub median: f64,
+    /// Geometric standard deviation (>= 1).
+    pub sigma_g: f64,
+    /// Truncation, in standard deviations of ln d about the median (0: all
+    /// grains have the median diameter).
+    pub truncation: f64,
+}
+
+impl Lognormal {
+    /// Largest diameter the distribution can give, m.
+    pub fn max_diameter(&self) -> f64 {
+        self.median * (self.truncation * self.sigma_g.ln()).exp()
+    }
+
+    /// Draw `n` diameters, m.
+    pub fn draw(&self, n: usize, rng: &mut Pcg64) -> Vec<f64> {
+        let (dm, ls) = (self.median, self.sigma_g.ln());
+        if self.truncation == 0.0 {
+            return vec![dm; n];
         }
+        (0..n)
+            .map(|_| loop {
+                let z = standard_normal(rng);
+                if z.abs() <= self.truncation || ls == 0.0 {
+                    break dm * libm::exp(ls * z);
+                }
+            })
+            .collect()
     }
 }
 
@@ -30,28 +65,6 @@ pub fn standard_normal(rng: &mut Pcg64) -> f64 {
         let u2: f64 = rng.gen();
         if u1 > 1e-300 {
             return libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(2.0 * std::f64::consts::PI * u2);
-        }
-    }
-}
-
-/// Draw `n` diameters, m.
-pub fn draw_diameters(s: &Size, n: usize, rng: &mut Pcg64) -> Vec<f64> {
-    match s.distribution {
-        SizeDistribution::List => (0..n).map(|i| s.diameters[i % s.diameters.len()]).collect(),
-        SizeDistribution::Lognormal => {
-            let dm = number_median(s);
-            let ls = s.sigma_g.ln();
-            if s.truncation == 0.0 {
-                return vec![dm; n];
-            }
-            (0..n)
-                .map(|_| loop {
-                    let z = standard_normal(rng);
-                    if z.abs() <= s.truncation || ls == 0.0 {
-                        break dm * libm::exp(ls * z);
-                    }
-                })
-                .collect()
         }
     }
 }
@@ -100,11 +113,16 @@ mod tests {
 
     #[test]
     fn volume_weighted_lognormal_has_requested_d50() {
-        let s = Size::default();
         // number median 7.1 mm * exp(-3 ln^2 1.2) = 6.426 mm
-        assert!((number_median(&s) - 6.426e-3).abs() < 1e-6);
+        let median = number_median(7.1e-3, 1.2, true);
+        assert!((median - 6.426e-3).abs() < 1e-6);
+        let law = Lognormal {
+            median,
+            sigma_g: 1.2,
+            truncation: 2.5,
+        };
         let mut rng = Pcg64::seed_from_u64(7);
-        let d = draw_diameters(&s, 200_000, &mut rng);
+        let d = law.draw(200_000, &mut rng);
         let ln_sd = {
             let m = d.iter().map(|x| x.ln()).sum::<f64>() / d.len() as f64;
             (d.iter().map(|x| (x.ln() - m).powi(2)).sum::<f64>() / d.len() as f64).sqrt()

@@ -2,8 +2,8 @@
 
 use anyhow::{Context, Result};
 use bedload::config::Config;
-use bedload::run::initial_state;
-use bedload::stepper::{Stage, Stepper};
+use bedload::engine::stepper::{Stage, Stepper};
+use bedload::protocol::run::initial_state;
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -126,8 +126,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
                         builds = stp.nl.builds - b0;
                     }
                     if let Some(p) = &a.final_state {
-                        bedload::setup::write_particle_csv(p, &st, cfg.domain.lx, cfg.domain.ly)
-                            .with_context(|| format!("cannot write {}", p.display()))?;
+                        bedload::protocol::setup::write_particle_csv(
+                            p,
+                            &st,
+                            cfg.domain.lx,
+                            cfg.domain.ly,
+                        )
+                        .with_context(|| format!("cannot write {}", p.display()))?;
                     }
                     Ok((rates, times, builds))
                 })?;
