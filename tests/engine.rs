@@ -32,12 +32,13 @@ fn sheared_pair(x0: f64, y0: f64) -> (Vec<usize>, DVec3, bedload::State) {
     for _ in 0..6000 {
         contacts.push(s.step(&mut st).contacts);
     }
-    let spring =
-        s.nl.pairs
-            .iter()
-            .find(|p| p.spring != DVec3::ZERO)
-            .map(|p| p.spring)
-            .unwrap_or_default();
+    let spring = st
+        .contacts
+        .springs
+        .iter()
+        .find(|s| **s != DVec3::ZERO)
+        .copied()
+        .unwrap_or_default();
     (contacts, spring, st)
 }
 
@@ -99,13 +100,12 @@ fn run_in_pool(threads: usize, integ: IntegratorKind) -> bedload::State {
         // then the fluid on
         st.tracker
             .update(5, cfg.domain.lx, &st.pos, &st.radius, |_| true);
-        s.z_zero = st.tracker.z_bed - 0.02;
-        s.drag_on = true;
+        st.flow.z_zero = st.tracker.z_bed - 0.02;
+        st.flow.drag_on = true;
         s.init_forces(&mut st);
         for _ in 0..1000 {
             s.step(&mut st);
         }
-        s.export_springs(&mut st);
         st
     })
 }
@@ -117,11 +117,16 @@ fn bit_identical_for_1_2_4_threads() {
         let b = run_in_pool(2, integ);
         let c = run_in_pool(4, integ);
         let bits = |s: &bedload::State| postcard::to_allocvec(s).unwrap();
-        let wall = a.wall_springs.iter().filter(|s| **s != DVec3::ZERO).count();
+        let wall = a
+            .contacts
+            .wall
+            .iter()
+            .filter(|s| **s != DVec3::ZERO)
+            .count();
+        let pairs = a.contacts.nonzero_pairs().len();
         assert!(
-            a.springs.len() > 10 && wall < a.len(),
-            "too few contacts formed: {} pairs, {wall} wall",
-            a.springs.len()
+            pairs > 10 && wall < a.len(),
+            "too few contacts formed: {pairs} pairs, {wall} wall"
         );
         assert!(bits(&a) == bits(&b), "{integ:?}: 1 vs 2 threads differ");
         assert!(bits(&a) == bits(&c), "{integ:?}: 1 vs 4 threads differ");

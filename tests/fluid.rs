@@ -40,7 +40,7 @@ fn sphere_settles_at_the_drag_law_terminal_velocity() {
         c.time.dt = 2e-5;
         let mut st = state(&[DVec3::new(0.05, 0.05, 10.0)], &[DVec3::ZERO], &[d]);
         let mut s = Stepper::from_config(&c, &st);
-        s.drag_on = true;
+        st.flow.drag_on = true;
         s.init_forces(&mut st);
         for _ in 0..100_000 {
             s.step(&mut st); // 2 s
@@ -131,8 +131,8 @@ fn shielded_sphere_feels_less_drag_in_a_run() {
         &[D, D],
     );
     let mut s = Stepper::from_config(&c, &st);
-    s.drag_on = true;
-    s.z_zero = 0.0;
+    st.flow.drag_on = true;
+    st.flow.z_zero = 0.0;
     s.init_forces(&mut st);
     let expect = libm::erf((1.5 * D - hp) / (5.0 * hp));
     assert!(

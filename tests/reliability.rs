@@ -184,12 +184,9 @@ fn interrupted_and_resumed_runs_are_bit_identical() {
     interrupt(&b, Some(&cfg), Phase::Settle, 3);
     interrupt(&b, None, Phase::Flow, 15);
     let (ck, _, _) = checkpoint::read_latest(&b).unwrap();
-    assert_eq!(ck.state.phase, Phase::Flow);
-    assert_eq!(
-        ck.state.phase_step, 3000,
-        "stopped at the next output frame"
-    );
-    assert_eq!(ck.state.frames, 4);
+    assert_eq!(ck.phase, Phase::Flow);
+    assert_eq!(ck.phase_step, 3000, "stopped at the next output frame");
+    assert_eq!(ck.frames, 4);
     let sb = run::resume(&b, &opts(None), &mut Silent).unwrap();
     assert!(!sb.already_finished);
     assert_same(&a, &b);
@@ -230,7 +227,7 @@ fn thread_count_does_not_change_outputs() {
     let r = run::run(&cfg, &d, &opts(Some(stop)), &mut obs);
     assert!(matches!(r, Err(RunError::Interrupted)), "{r:?}");
     let (ck, _, _) = checkpoint::read_latest(&d).unwrap();
-    assert_eq!((ck.state.phase_step, ck.state.frames), (0, 1));
+    assert_eq!((ck.phase_step, ck.frames), (0, 1));
     run::resume(&d, &opts(None), &mut Silent).unwrap();
     assert_same(&dirs[0], &d);
 }
@@ -331,7 +328,7 @@ fn killed_at_random_moments_and_resumed_gives_the_same_outputs() {
             );
             break;
         }
-        std::thread::sleep(Duration::from_secs_f64(t_ref * rng.gen_range(0.1..0.6)));
+        std::thread::sleep(Duration::from_secs_f64(t_ref * rng.gen_range(0.05..0.3)));
         if child.try_wait().unwrap().is_some() {
             continue;
         }

@@ -92,8 +92,8 @@ pub fn run(a: BenchArgs) -> Result<()> {
                     if fluid {
                         st.tracker
                             .update(5, cfg.domain.lx, &st.pos, &st.radius, |_| true);
-                        stp.z_zero = st.tracker.z_bed - 2.0 * cfg.particles.size.d50;
-                        stp.drag_on = true;
+                        st.flow.z_zero = st.tracker.z_bed - 2.0 * cfg.particles.size.d50;
+                        st.flow.drag_on = true;
                     }
                     stp.init_forces(&mut st);
                     for _ in 1..a.warmup {

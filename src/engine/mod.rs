@@ -1,9 +1,12 @@
 //! The DEM engine: the simulation [`State`](state::State), the neighbour
-//! search, force assembly and the integrators ([`stepper`]), the fluid
-//! forcing built from the config and the bed-surface tracker.
+//! search, the forcing terms, force assembly and the integrators
+//! ([`stepper`]), and the bed-surface tracker.
 
 pub mod fluid;
+pub mod forces;
+pub mod forcing;
 pub mod neighbor;
+pub mod stage;
 pub mod state;
 pub mod stepper;
 pub mod tracker;

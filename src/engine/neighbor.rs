@@ -8,8 +8,8 @@
 //!   since the last build.
 //! * Pairs are sorted by (i, j) with i < j, so the order of every force sum is
 //!   canonical: it depends neither on the thread count nor on when the list
-//!   was rebuilt. Tangential springs are carried from the old list to the new
-//!   one by a merge over this order.
+//!   was rebuilt. The contact history (`State::contacts`) is carried from
+//!   the old list to the new one by a merge over this order.
 //! * The same cell list gives each particle its first upstream neighbour for
 //!   the shielding model (see [`crate::engine::fluid`]).
 
@@ -28,8 +28,6 @@ pub struct Pair {
     pub shift: DVec3,
     /// Stiffness and damping of the pair.
     pub coeffs: PairCoeffs,
-    /// Tangential spring (the contact history), m. Zero when not touching.
-    pub spring: DVec3,
 }
 
 /// No upstream neighbour.
@@ -51,7 +49,6 @@ pub struct NeighborList {
     pub upstream: Vec<(u32, DVec3)>,
     /// Number of builds so far.
     pub builds: u64,
-    scratch_old: Vec<Pair>,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     cell_items: Vec<u32>,
@@ -106,7 +103,7 @@ impl NeighborList {
 
     /// Rebuild the list. `pos` must already be wrapped into the box.
     /// `coeffs(i, j)` gives the pair coefficients; fixed-fixed pairs are
-    /// skipped. Springs of pairs present in the old list are kept.
+    /// skipped.
     pub fn rebuild(
         &mut self,
         pos: &[DVec3],
@@ -197,7 +194,6 @@ impl NeighborList {
                                             j: j as u32,
                                             shift,
                                             coeffs: coeffs(i, j),
-                                            spring: DVec3::ZERO,
                                         });
                                     }
                                 }
@@ -211,23 +207,9 @@ impl NeighborList {
             })
             .collect();
 
-        // Swap in the new list, keeping the old one to carry springs over.
-        std::mem::swap(&mut self.scratch_old, &mut self.pairs);
         self.pairs.clear();
         for b in &blocks {
             self.pairs.extend_from_slice(b);
-        }
-        {
-            let old = &self.scratch_old;
-            let mut k = 0;
-            for p in self.pairs.iter_mut() {
-                while k < old.len() && (old[k].i, old[k].j) < (p.i, p.j) {
-                    k += 1;
-                }
-                if k < old.len() && (old[k].i, old[k].j) == (p.i, p.j) {
-                    p.spring = old[k].spring;
-                }
-            }
         }
         // CSR indices
         self.own_start.clear();
@@ -309,28 +291,6 @@ impl NeighborList {
             self.upstream = ups;
         }
         self.builds += 1;
-    }
-
-    /// Springs of touching pairs, as (i, j, spring), in canonical order.
-    pub fn springs(&self) -> Vec<(u32, u32, DVec3)> {
-        self.pairs
-            .iter()
-            .filter(|p| p.spring != DVec3::ZERO)
-            .map(|p| (p.i, p.j, p.spring))
-            .collect()
-    }
-
-    /// Set springs (e.g. from a checkpoint) on the current pairs.
-    pub fn set_springs(&mut self, springs: &[(u32, u32, DVec3)]) {
-        let mut k = 0;
-        for p in self.pairs.iter_mut() {
-            while k < springs.len() && (springs[k].0, springs[k].1) < (p.i, p.j) {
-                k += 1;
-            }
-            if k < springs.len() && (springs[k].0, springs[k].1) == (p.i, p.j) {
-                p.spring = springs[k].2;
-            }
-        }
     }
 }
 

@@ -1,5 +1,7 @@
 //! The simulation state: everything a checkpoint holds, in plain
-//! serialisable structs. Steppers keep only scratch buffers.
+//! serialisable structs. Steppers keep only scratch buffers and constants
+//! derived from the state and the config, so a stepper can be dropped and
+//! rebuilt at any step (`Stepper::from_config`) without changing a bit.
 
 use crate::engine::tracker::BedTracker;
 use glam::DVec3;
@@ -46,11 +48,10 @@ pub struct State {
     pub force: Vec<DVec3>,
     /// Torque at the current state, N m.
     pub torque: Vec<DVec3>,
-    /// Tangential springs of particle pairs (i, j, spring in m), sorted.
-    /// Synchronised from the stepper at checkpoints.
-    pub springs: Vec<(u32, u32, DVec3)>,
-    /// Tangential springs against the wall, per particle, m.
-    pub wall_springs: Vec<DVec3>,
+    /// The contact history: tangential springs of pairs and wall contacts.
+    pub contacts: ContactHistory,
+    /// The flow: whether the fluid acts and where its zero plane lies.
+    pub flow: FlowState,
     /// Current phase.
     pub phase: Phase,
     /// Steps done since the start of the current phase.
@@ -63,6 +64,115 @@ pub struct State {
     pub rng: Pcg64,
     /// Output frames written in the flow phase.
     pub frames: u64,
+    /// Simulated time the bed took to settle, s (once settled in this run).
+    pub settle_time: Option<f64>,
+    /// Wall-clock seconds spent on the run so far, all sessions together.
+    pub wall_seconds: f64,
+}
+
+/// The fluid's part of the state.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct FlowState {
+    /// Fluid forces (drag) act: the flow phase of a run with a fluid.
+    pub drag_on: bool,
+    /// Zero-velocity plane of the log law, m: `z_bed - z1` of the tracker.
+    pub z_zero: f64,
+}
+
+/// Tangential springs, m: the contact history of every pair and wall
+/// contact (SPEC section 2).
+///
+/// While stepping, `pairs` and `springs` are aligned with the neighbour
+/// list's candidate pairs, sorted by (i, j); a rebuild re-keys them
+/// ([`ContactHistory::rekey`]). In a checkpoint only the springs with a
+/// non-zero bit are stored (serialised as sorted `(i, j, spring)` triples),
+/// which the first rebuild after loading re-keys the same way.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(from = "StoredHistory", into = "StoredHistory")]
+pub struct ContactHistory {
+    /// Pair keys (i, j), i < j, sorted.
+    pub pairs: Vec<(u32, u32)>,
+    /// Spring of each key, m (zero when the pair does not touch).
+    pub springs: Vec<DVec3>,
+    /// Spring of each particle's wall contact, m.
+    pub wall: Vec<DVec3>,
+}
+
+impl ContactHistory {
+    /// No contacts, for `n` particles.
+    pub fn new(n: usize) -> Self {
+        ContactHistory {
+            pairs: Vec::new(),
+            springs: Vec::new(),
+            wall: vec![DVec3::ZERO; n],
+        }
+    }
+
+    /// Carry the springs over to a new sorted list of keys (a neighbour
+    /// rebuild): a key found in the old list keeps its spring, a new key
+    /// starts at zero, a key no longer listed is dropped.
+    pub fn rekey(&mut self, keys: impl ExactSizeIterator<Item = (u32, u32)>) {
+        let old_keys = std::mem::take(&mut self.pairs);
+        let old = std::mem::take(&mut self.springs);
+        self.pairs.reserve(keys.len());
+        self.springs.reserve(keys.len());
+        let mut k = 0;
+        for key in keys {
+            while k < old_keys.len() && old_keys[k] < key {
+                k += 1;
+            }
+            let s = if k < old_keys.len() && old_keys[k] == key {
+                old[k]
+            } else {
+                DVec3::ZERO
+            };
+            self.pairs.push(key);
+            self.springs.push(s);
+        }
+    }
+
+    /// Forget every contact (the saved bed starts with no history).
+    pub fn clear(&mut self) {
+        self.pairs.clear();
+        self.springs.clear();
+        self.wall.iter_mut().for_each(|s| *s = DVec3::ZERO);
+    }
+
+    /// Pair springs with a non-zero bit, as sorted (i, j, spring) triples.
+    pub fn nonzero_pairs(&self) -> Vec<(u32, u32, DVec3)> {
+        self.pairs
+            .iter()
+            .zip(&self.springs)
+            .filter(|(_, s)| s.to_array().iter().any(|c| c.to_bits() != 0))
+            .map(|(&(i, j), &s)| (i, j, s))
+            .collect()
+    }
+}
+
+/// How a [`ContactHistory`] is stored: the non-zero pair springs only.
+#[derive(Serialize, Deserialize)]
+struct StoredHistory {
+    pairs: Vec<(u32, u32, DVec3)>,
+    wall: Vec<DVec3>,
+}
+
+impl From<ContactHistory> for StoredHistory {
+    fn from(h: ContactHistory) -> Self {
+        StoredHistory {
+            pairs: h.nonzero_pairs(),
+            wall: h.wall,
+        }
+    }
+}
+
+impl From<StoredHistory> for ContactHistory {
+    fn from(s: StoredHistory) -> Self {
+        ContactHistory {
+            pairs: s.pairs.iter().map(|p| (p.0, p.1)).collect(),
+            springs: s.pairs.iter().map(|p| p.2).collect(),
+            wall: s.wall,
+        }
+    }
 }
 
 impl State {
@@ -94,14 +204,16 @@ impl State {
             image: vec![[0, 0]; n],
             force: vec![DVec3::ZERO; n],
             torque: vec![DVec3::ZERO; n],
-            springs: Vec::new(),
-            wall_springs: vec![DVec3::ZERO; n],
+            contacts: ContactHistory::new(n),
+            flow: FlowState::default(),
             phase: Phase::Settle,
             phase_step: 0,
             step: 0,
             tracker: BedTracker::default(),
             rng,
             frames: 0,
+            settle_time: None,
+            wall_seconds: 0.0,
         }
     }
 }

@@ -11,11 +11,10 @@
 //! | 8 | FNV-1a 64 hash of the resolved config text (`config.toml`) |
 //! | 8 | payload length (u64) |
 //! | 8 | FNV-1a 64 hash of the payload |
-//! | ... | payload: [`Checkpoint`] as postcard bytes |
+//! | ... | payload: the [`State`] as postcard bytes |
 
 use crate::engine::state::State;
 use crate::error::InputError;
-use serde::{Deserialize, Serialize};
 use std::fs::File;
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -23,39 +22,13 @@ use std::path::{Path, PathBuf};
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8; 9] = b"BEDLOADCK";
 /// Version of the checkpoint format this build reads and writes.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 const HEADER_LEN: usize = 9 + 4 + 8 + 8 + 8;
 
 /// File name of the latest checkpoint in a run directory.
 pub const FILE: &str = "checkpoint.bin";
 /// File name of the checkpoint before it (kept until a new one is complete).
 pub const PREV_FILE: &str = "checkpoint.prev.bin";
-
-/// Driver data that is not part of [`State`] but must survive a restart.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DriverState {
-    /// Zero-velocity plane of the flow, m (stepper's `z_zero`).
-    pub z_zero: f64,
-    /// Fluid forces on (stepper's `drag_on`).
-    pub drag_on: bool,
-    /// Settle time, s (for the manifest), once settled.
-    pub settle_time: Option<f64>,
-    /// Particles fixed by roughening (for the manifest).
-    pub fixed_particles: usize,
-    /// Wall seconds spent on the run up to this checkpoint (all sessions).
-    pub wall_seconds: f64,
-}
-
-/// Everything a checkpoint holds.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Checkpoint {
-    /// The simulation state, springs exported, right after a forced
-    /// neighbour rebuild. `state.frames` is the number of output frames
-    /// (rows of `series.csv`, frames of the snapshots) that belong to it.
-    pub state: State,
-    /// Driver data.
-    pub driver: DriverState,
-}
 
 /// FNV-1a, 64 bit: a hash that is stable across platforms and Rust versions.
 pub fn fnv1a(bytes: &[u8]) -> u64 {
@@ -72,17 +45,10 @@ pub fn config_hash(config_text: &str) -> u64 {
     fnv1a(config_text.as_bytes())
 }
 
-/// The same as [`Checkpoint`], borrowed (serialises to the same bytes).
-#[derive(Serialize)]
-struct CheckpointRef<'a> {
-    state: &'a State,
-    driver: &'a DriverState,
-}
-
-/// Encode a checkpoint to bytes.
-pub fn encode(state: &State, driver: &DriverState, config_hash: u64) -> Vec<u8> {
-    let payload =
-        postcard::to_stdvec(&CheckpointRef { state, driver }).expect("checkpoint serialises");
+/// Encode a checkpoint of `state` (taken right after a forced neighbour
+/// rebuild; `state.frames` output frames belong to it) to bytes.
+pub fn encode(state: &State, config_hash: u64) -> Vec<u8> {
+    let payload = postcard::to_stdvec(state).expect("checkpoint serialises");
     let mut out = Vec::with_capacity(HEADER_LEN + payload.len());
     out.extend_from_slice(MAGIC);
     out.extend_from_slice(&FORMAT_VERSION.to_le_bytes());
@@ -95,7 +61,7 @@ pub fn encode(state: &State, driver: &DriverState, config_hash: u64) -> Vec<u8> 
 
 /// Decode a checkpoint; returns it with the config hash it was written for.
 /// `what` names the file in messages.
-pub fn decode(bytes: &[u8], what: &str) -> Result<(Checkpoint, u64), InputError> {
+pub fn decode(bytes: &[u8], what: &str) -> Result<(State, u64), InputError> {
     let bad = |msg: String| InputError::Other(format!("checkpoint {what}: {msg}"));
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(bad(
@@ -137,9 +103,8 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(Checkpoint, u64), InputError>
             "corrupt: checksum mismatch (the data was damaged after it was written)".into(),
         ));
     }
-    let ck: Checkpoint =
+    let s: State =
         postcard::from_bytes(payload).map_err(|e| bad(format!("corrupt: cannot decode ({e})")))?;
-    let s = &ck.state;
     let n = s.pos.len();
     let lens = [
         s.vel.len(),
@@ -149,12 +114,18 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(Checkpoint, u64), InputError>
         s.image.len(),
         s.force.len(),
         s.torque.len(),
-        s.wall_springs.len(),
+        s.contacts.wall.len(),
     ];
-    if lens.iter().any(|&l| l != n) || s.springs.iter().any(|p| p.1 as usize >= n) {
+    let keys_ok = s.contacts.pairs.len() == s.contacts.springs.len()
+        && s.contacts
+            .pairs
+            .iter()
+            .all(|p| p.0 < p.1 && (p.1 as usize) < n)
+        && s.contacts.pairs.windows(2).all(|w| w[0] < w[1]);
+    if lens.iter().any(|&l| l != n) || !keys_ok {
         return Err(bad("corrupt: inconsistent particle arrays".into()));
     }
-    Ok((ck, hash))
+    Ok((s, hash))
 }
 
 /// Write `bytes` as `dir/checkpoint.bin` atomically: temporary file, fsync,
@@ -187,7 +158,7 @@ pub fn write_atomic(dir: &Path, bytes: &[u8]) -> Result<PathBuf, (PathBuf, std::
 /// Read the latest checkpoint of a run directory: `checkpoint.bin`, or
 /// `checkpoint.prev.bin` when a crash came between the two renames of
 /// [`write_atomic`]. Returns the checkpoint, its config hash and its path.
-pub fn read_latest(dir: &Path) -> Result<(Checkpoint, u64, PathBuf), InputError> {
+pub fn read_latest(dir: &Path) -> Result<(State, u64, PathBuf), InputError> {
     let path = dir.join(FILE);
     let prev = dir.join(PREV_FILE);
     let p = if path.exists() {
@@ -224,7 +195,7 @@ mod tests {
     use glam::DVec3;
     use rand::SeedableRng;
 
-    fn sample() -> Checkpoint {
+    fn sample() -> State {
         let mut s = State::new(
             vec![DVec3::new(0.1, 0.2, 0.3); 3],
             vec![DVec3::new(-0.0, 1e-300, f64::MIN_POSITIVE); 3],
@@ -233,27 +204,24 @@ mod tests {
             vec![false, true, false],
             rand_pcg::Pcg64::seed_from_u64(7),
         );
-        s.springs = vec![(0, 2, DVec3::new(1e-9, -0.0, 3.0))];
-        Checkpoint {
-            state: s,
-            driver: DriverState {
-                z_zero: 0.01,
-                drag_on: true,
-                settle_time: Some(0.3),
-                fixed_particles: 1,
-                wall_seconds: 2.0,
-            },
-        }
+        s.contacts.pairs = vec![(0, 2)];
+        s.contacts.springs = vec![DVec3::new(1e-9, -0.0, 3.0)];
+        s.flow.z_zero = 0.01;
+        s.flow.drag_on = true;
+        s.settle_time = Some(0.3);
+        s.wall_seconds = 2.0;
+        s
     }
 
     #[test]
     fn round_trip_is_bit_exact() {
         let ck = sample();
-        let b = encode(&ck.state, &ck.driver, 42);
+        let b = encode(&ck, 42);
         let (back, h) = decode(&b, "x").unwrap();
         assert_eq!(h, 42);
         assert_eq!(back, ck);
-        assert_eq!(back.state.vel[0].x.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(back.vel[0].x.to_bits(), (-0.0f64).to_bits());
+        assert_eq!(back.contacts.springs[0].y.to_bits(), (-0.0f64).to_bits());
         assert_eq!(
             postcard::to_stdvec(&back).unwrap(),
             postcard::to_stdvec(&ck).unwrap()
@@ -261,9 +229,18 @@ mod tests {
     }
 
     #[test]
+    fn only_touching_springs_are_stored() {
+        let mut ck = sample();
+        ck.contacts.pairs = vec![(0, 1), (0, 2), (1, 2)];
+        ck.contacts.springs = vec![DVec3::ZERO, DVec3::new(0.0, -0.0, 0.0), DVec3::X];
+        let (back, _) = decode(&encode(&ck, 1), "x").unwrap();
+        assert_eq!(back.contacts.pairs, vec![(0, 2), (1, 2)]);
+    }
+
+    #[test]
     fn damage_is_detected() {
         let ck = sample();
-        let b = encode(&ck.state, &ck.driver, 1);
+        let b = encode(&ck, 1);
         for cut in [0, 5, 20, b.len() - 1] {
             assert!(decode(&b[..cut], "x").is_err(), "cut {cut}");
         }

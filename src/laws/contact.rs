@@ -1,22 +1,32 @@
 //! Contact law: Hertz-Mindlin with Tsuji damping and Coulomb friction
-//! (paper eqs. 7, A1, A2; SPEC section 2).
+//! (paper eqs. 7, A1, A2; SPEC section 2), composed from sub-models.
 //!
 //! For overlap `delta > 0` along the unit normal `n` (pointing from j to i):
 //!
-//! * `F_n = k_n delta^(3/2) + eta_n delta^(1/4) d(delta)/dt`, clamped at zero
-//!   (no attraction) by default, acting on i along `+n`;
-//! * `F_t = -k_t delta^(1/2) s - eta_t delta^(1/4) v_t` with the tangential
+//! * normal ([`NormalForce`], default [`Hertz`]) minus damping ([`Damping`],
+//!   default [`Tsuji`]): `F_n = k_n delta^(3/2) + eta_n delta^(1/4)
+//!   d(delta)/dt`, clamped at zero (no attraction) by default, acting on i
+//!   along `+n`;
+//! * tangential ([`Tangential`], default [`MindlinCoulomb`]):
+//!   `F_t = -k_t delta^(1/2) s - eta_t delta^(1/4) v_t` with the tangential
 //!   spring `s` kept per contact, capped at `mu |F_n|`; when capped, `s` is
 //!   reset so that the spring and damper reproduce the capped force exactly
-//!   (`s = -(F_t + eta_t delta^(1/4) v_t)/(k_t delta^(1/2))`, as in LAMMPS).
+//!   (`s = -(F_t + eta_t delta^(1/4) v_t)/(k_t delta^(1/2))`, as in LAMMPS);
+//! * rolling resistance ([`Rolling`], default [`NoRolling`], the paper's).
 //!
 //! with `k_n = 4/3 sqrt(r_eff) E_eff`, `k_t = 8 sqrt(r_eff) G_eff`,
-//! `eta_n = alpha sqrt(m_eff k_n)`, `eta_t = alpha sqrt(m_eff k_t)`.
+//! `eta_n = alpha sqrt(m_eff k_n)`, `eta_t = alpha sqrt(m_eff k_t)`
+//! ([`PairCoeffs`]), and the effective moduli from the mixing rules of
+//! [`Material`] (eq. A2), the one place where two materials are combined.
+//!
+//! The sub-models are type parameters of [`ContactLaw`], so the contact loop
+//! is monomorphised for the chosen combination: the composition costs
+//! nothing at run time.
 
 use glam::DVec3;
 
-/// Material of the grains.
-#[derive(Debug, Clone, Copy)]
+/// Material of a grain (or of the wall).
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
     /// Young's modulus, Pa.
     pub e: f64,
@@ -33,15 +43,28 @@ impl Material {
     pub fn g(&self) -> f64 {
         self.e / (2.0 * (1.0 + self.nu))
     }
-    /// E_eff of two grains of this material (eq. A2b), Pa.
-    pub fn e_eff_pair(&self) -> f64 {
-        self.e / (2.0 * (1.0 - self.nu * self.nu))
+
+    /// Effective moduli (E_eff, G_eff) of a contact between this material
+    /// and `other` (eq. A2: `1/E* = (1-nu1^2)/E1 + (1-nu2^2)/E2`,
+    /// `1/G* = (2-nu1)/G1 + (2-nu2)/G2`), Pa. Two grains of one material
+    /// use the closed forms `E/(2(1-nu^2))` and `G/(2(2-nu))`.
+    pub fn mix(&self, other: &Material) -> (f64, f64) {
+        if self == other {
+            (
+                self.e / (2.0 * (1.0 - self.nu * self.nu)),
+                self.g() / (2.0 * (2.0 - self.nu)),
+            )
+        } else {
+            (
+                1.0 / ((1.0 - self.nu * self.nu) / self.e + (1.0 - other.nu * other.nu) / other.e),
+                1.0 / ((2.0 - self.nu) / self.g() + (2.0 - other.nu) / other.g()),
+            )
+        }
     }
-    /// G_eff of two grains of this material (eq. A2c), Pa.
-    pub fn g_eff_pair(&self) -> f64 {
-        self.g() / (2.0 * (2.0 - self.nu))
-    }
-    /// E_eff and G_eff of a grain against the wall, Pa.
+
+    /// Effective moduli (E_eff, G_eff) against a rigid wall (the limit of
+    /// [`Material::mix`] for an infinitely stiff partner: `E/(1-nu^2)`,
+    /// `G/(2-nu)`), or against an elastic wall of this material, Pa.
     pub fn wall_moduli(&self, rigid: bool) -> (f64, f64) {
         if rigid {
             (
@@ -49,8 +72,13 @@ impl Material {
                 self.g() / (2.0 - self.nu),
             )
         } else {
-            (self.e_eff_pair(), self.g_eff_pair())
+            self.mix(self)
         }
+    }
+
+    /// E_eff of two grains of this material (eq. A2b), Pa.
+    pub fn e_eff_pair(&self) -> f64 {
+        self.mix(self).0
     }
 }
 
@@ -81,6 +109,155 @@ impl PairCoeffs {
             et: alpha * (m_eff * kt).sqrt(),
         }
     }
+
+    /// Coefficients of two spheres of radii `ri`, `rj` (m) and masses `mi`,
+    /// `mj` (kg) with effective moduli `(e_eff, g_eff)` (Pa, from
+    /// [`Material::mix`]): `r_eff = ri rj/(ri + rj)`, `m_eff = mi mj/(mi + mj)`.
+    #[inline]
+    pub fn pair(ri: f64, rj: f64, mi: f64, mj: f64, moduli: (f64, f64), alpha: f64) -> Self {
+        PairCoeffs::new(
+            ri * rj / (ri + rj),
+            mi * mj / (mi + mj),
+            moduli.0,
+            moduli.1,
+            alpha,
+        )
+    }
+}
+
+/// Powers of the overlap that every sub-model uses, computed once.
+#[derive(Debug, Clone, Copy)]
+pub struct Overlap {
+    /// delta, m.
+    pub delta: f64,
+    /// delta^(1/2), m^(1/2).
+    pub sqrt: f64,
+    /// delta^(1/4), m^(1/4).
+    pub qrt: f64,
+}
+
+impl Overlap {
+    #[inline(always)]
+    pub fn new(delta: f64) -> Self {
+        let sqrt = delta.sqrt();
+        Overlap {
+            delta,
+            sqrt,
+            qrt: sqrt.sqrt(),
+        }
+    }
+}
+
+/// Elastic normal force, N (positive pushes the grains apart).
+pub trait NormalForce: Copy + Send + Sync {
+    fn elastic(&self, c: &PairCoeffs, d: &Overlap) -> f64;
+}
+
+/// Hertz: `k_n delta^(3/2)`.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Hertz;
+
+impl NormalForce for Hertz {
+    #[inline(always)]
+    fn elastic(&self, c: &PairCoeffs, d: &Overlap) -> f64 {
+        c.kn * d.delta * d.sqrt
+    }
+}
+
+/// Viscous damping of the normal and tangential motion.
+pub trait Damping: Copy + Send + Sync {
+    /// Normal damping force, N, for normal relative velocity `vn` (m/s,
+    /// negative when approaching); it is subtracted from the elastic force.
+    fn normal(&self, c: &PairCoeffs, d: &Overlap, vn: f64) -> f64;
+    /// Tangential damping coefficient, kg/s (multiplies `v_t`).
+    fn tangential(&self, c: &PairCoeffs, d: &Overlap) -> f64;
+}
+
+/// Tsuji et al. (1992): `eta_n delta^(1/4) vn`, `eta_t delta^(1/4)`; the
+/// restitution coefficient is then independent of the impact speed
+/// ([`restitution_from_alpha`]).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Tsuji;
+
+impl Damping for Tsuji {
+    #[inline(always)]
+    fn normal(&self, c: &PairCoeffs, d: &Overlap, vn: f64) -> f64 {
+        c.en * d.qrt * vn
+    }
+    #[inline(always)]
+    fn tangential(&self, c: &PairCoeffs, d: &Overlap) -> f64 {
+        c.et * d.qrt
+    }
+}
+
+/// Tangential force with its spring history.
+pub trait Tangential: Copy + Send + Sync {
+    /// Tangential force on i, N, and the spring after the friction law (m),
+    /// for the spring `spring` (m, in the tangent plane), the tangential
+    /// relative velocity `vt` (m/s), the damping coefficient `et` (kg/s) and
+    /// the normal force magnitude `fn_mag` (N).
+    fn force(
+        &self,
+        c: &PairCoeffs,
+        d: &Overlap,
+        spring: DVec3,
+        vt: DVec3,
+        et: f64,
+        fn_mag: f64,
+    ) -> (DVec3, DVec3);
+}
+
+/// Mindlin's no-slip spring `k_t delta^(1/2)` with the Coulomb cap
+/// `|F_t| <= mu |F_n|`.
+#[derive(Debug, Clone, Copy)]
+pub struct MindlinCoulomb {
+    /// Friction coefficient mu.
+    pub mu: f64,
+}
+
+impl Tangential for MindlinCoulomb {
+    #[inline(always)]
+    fn force(
+        &self,
+        c: &PairCoeffs,
+        d: &Overlap,
+        spring: DVec3,
+        vt: DVec3,
+        et: f64,
+        fn_mag: f64,
+    ) -> (DVec3, DVec3) {
+        let kt = c.kt * d.sqrt;
+        let mut ft = -kt * spring - et * vt;
+        let cap = self.mu * fn_mag.abs();
+        let ft2 = ft.length_squared();
+        let mut s = spring;
+        if ft2 > cap * cap {
+            let f_len = ft2.sqrt();
+            ft *= cap / f_len;
+            s = -(ft + et * vt) / kt;
+        }
+        (ft, s)
+    }
+}
+
+/// Rolling resistance: a torque on i opposing the relative rolling.
+pub trait Rolling: Copy + Send + Sync {
+    /// Whether the model adds anything (lets the loop skip the call).
+    const ACTIVE: bool;
+    /// Rolling-resistance torque on i, N m.
+    fn torque(&self, fn_mag: f64, r_eff: f64, omega_rel: DVec3) -> DVec3;
+}
+
+/// No rolling resistance (the paper's model).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NoRolling;
+
+impl Rolling for NoRolling {
+    const ACTIVE: bool = false;
+    #[inline(always)]
+    fn torque(&self, _: f64, _: f64, _: DVec3) -> DVec3 {
+        DVec3::ZERO
+    }
 }
 
 /// Result of one contact evaluation.
@@ -90,12 +267,12 @@ pub struct ContactForce {
     pub force: DVec3,
     /// Tangential force on i, N.
     pub ft: DVec3,
-    /// Tangential spring after the Coulomb cap, m.
+    /// Tangential spring after the friction law, m.
     pub spring: DVec3,
 }
 
-/// A contact sub-model. The contact loop is generic over it (static
-/// dispatch). The default is [`HertzMindlin`].
+/// What the contact loop needs of a contact law. The loop is generic over
+/// it (static dispatch); the default is [`HertzMindlin`].
 pub trait ContactModel: Sync + Send {
     /// Force for overlap `delta` (m) along unit normal `n`, normal relative
     /// velocity `vn = v_rel . n` (m/s, of i with respect to j at the contact
@@ -112,16 +289,38 @@ pub trait ContactModel: Sync + Send {
     ) -> ContactForce;
 }
 
-/// Hertz-Mindlin with Tsuji damping and Coulomb friction (the paper's model).
+/// A contact law composed of a normal force, a damping, a tangential and a
+/// rolling sub-model.
 #[derive(Debug, Clone, Copy)]
-pub struct HertzMindlin {
-    /// Friction coefficient mu.
-    pub mu: f64,
-    /// Clamp the normal force at zero.
+pub struct ContactLaw<N: NormalForce, D: Damping, T: Tangential, R: Rolling> {
+    pub normal: N,
+    pub damping: D,
+    pub tangential: T,
+    pub rolling: R,
+    /// Clamp the total normal force at zero (no attraction at separation).
     pub no_attraction: bool,
 }
 
-impl ContactModel for HertzMindlin {
+/// The paper's contact law: Hertz, Tsuji damping, Mindlin with the Coulomb
+/// cap, no rolling resistance.
+pub type HertzMindlin = ContactLaw<Hertz, Tsuji, MindlinCoulomb, NoRolling>;
+
+impl HertzMindlin {
+    /// The paper's law with friction coefficient `mu`.
+    pub fn paper(mu: f64, no_attraction: bool) -> Self {
+        ContactLaw {
+            normal: Hertz,
+            damping: Tsuji,
+            tangential: MindlinCoulomb { mu },
+            rolling: NoRolling,
+            no_attraction,
+        }
+    }
+}
+
+impl<N: NormalForce, D: Damping, T: Tangential, R: Rolling> ContactModel
+    for ContactLaw<N, D, T, R>
+{
     #[inline(always)]
     fn force(
         &self,
@@ -132,24 +331,14 @@ impl ContactModel for HertzMindlin {
         vt: DVec3,
         spring: DVec3,
     ) -> ContactForce {
-        let sd = delta.sqrt();
-        let qd = sd.sqrt();
+        let d = Overlap::new(delta);
         // d(delta)/dt = -vn
-        let mut fn_mag = c.kn * delta * sd - c.en * qd * vn;
+        let mut fn_mag = self.normal.elastic(c, &d) - self.damping.normal(c, &d, vn);
         if self.no_attraction && fn_mag < 0.0 {
             fn_mag = 0.0;
         }
-        let kt = c.kt * sd;
-        let et = c.et * qd;
-        let mut ft = -kt * spring - et * vt;
-        let cap = self.mu * fn_mag.abs();
-        let ft2 = ft.length_squared();
-        let mut s = spring;
-        if ft2 > cap * cap {
-            let f_len = ft2.sqrt();
-            ft *= cap / f_len;
-            s = -(ft + et * vt) / kt;
-        }
+        let et = self.damping.tangential(c, &d);
+        let (ft, s) = self.tangential.force(c, &d, spring, vt, et, fn_mag);
         ContactForce {
             force: fn_mag * n + ft,
             ft,
@@ -175,8 +364,12 @@ pub fn rotate_into_plane(s: DVec3, n: DVec3) -> DVec3 {
     }
 }
 
-/// Restitution coefficient predicted by the closed form
-/// `alpha = sqrt(5) (-ln e) / sqrt(pi^2 + ln^2 e)` inverted for e.
+/// Restitution coefficient of the Tsuji-damped Hertz contact without the
+/// no-attraction clamp, `alpha = sqrt(5) (-ln e) / sqrt(pi^2 + ln^2 e)`
+/// inverted for e. This relation is exact for the unclamped law (the
+/// equation of motion `m x'' + eta_n x^(1/4) x' + k_n x^(3/2) = 0` scales to
+/// one dimensionless form whatever the impact speed); with the clamp the
+/// grains separate slightly earlier and e is slightly larger.
 pub fn restitution_from_alpha(alpha: f64) -> f64 {
     // -ln e = alpha pi / sqrt(5 - alpha^2)
     (-alpha * std::f64::consts::PI / (5.0 - alpha * alpha).sqrt()).exp()
@@ -187,4 +380,39 @@ pub fn restitution_from_alpha(alpha: f64) -> f64 {
 pub fn hertz_contact_time(r_eff: f64, m_eff: f64, e_eff: f64, v: f64) -> f64 {
     let dmax = (15.0 * m_eff * v * v / (16.0 * e_eff * r_eff.sqrt())).powf(0.4);
     2.943_21 * dmax / v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mixing_two_materials_reduces_to_the_one_material_closed_forms() {
+        let a = Material {
+            e: 29e9,
+            nu: 0.2,
+            mu: 0.5,
+            alpha: 0.07,
+        };
+        // a slightly different material: the general rule, continuous at a
+        let b = Material {
+            e: 29e9 * (1.0 + 1e-12),
+            ..a
+        };
+        let (e1, g1) = a.mix(&a);
+        let (e2, g2) = a.mix(&b);
+        assert!((e1 - 29e9 / (2.0 * 0.96)).abs() < 1e-3);
+        assert!((g1 - 29e9 / 2.4 / 3.6).abs() < 1e-3);
+        assert!((e2 / e1 - 1.0).abs() < 1e-11 && (g2 / g1 - 1.0).abs() < 1e-11);
+        // steel (210 GPa, 0.3) on glass-like grains: the general rule by hand
+        let s = Material {
+            e: 210e9,
+            nu: 0.3,
+            ..a
+        };
+        let (e, g) = a.mix(&s);
+        let want_e = 1.0 / (0.96 / 29e9 + 0.91 / 210e9);
+        let want_g = 1.0 / (1.8 / (29e9 / 2.4) + 1.7 / (210e9 / 2.6));
+        assert!((e / want_e - 1.0).abs() < 1e-14 && (g / want_g - 1.0).abs() < 1e-14);
+    }
 }

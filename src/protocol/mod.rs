@@ -1,6 +1,12 @@
-//! The paper's protocol (section 3.3): fill, settle, roughen, flow, with the
-//! time-step check and the blow-up guard; the driver that writes a run
-//! directory and resumes it.
+//! The paper's protocol (section 3.3): fill, settle, roughen, flow as named
+//! phases ([`phases`], [`flow`]), with the time-step check and the blow-up
+//! guard ([`checks`]); the driver that writes a run directory and resumes
+//! it ([`run`]), reporting to an [`observer::Observer`].
 
+pub mod checks;
+pub mod flow;
+pub mod observer;
+pub mod phases;
 pub mod run;
 pub mod setup;
+pub mod summary;

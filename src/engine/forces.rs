@@ -1,0 +1,307 @@
+//! Force assembly: the fluid stage (shielding factors and drag), the pair
+//! kernel, the wall contact and the deterministic per-particle gather.
+//!
+//! Pair and wall contacts take one code path: each computes its own
+//! geometry (normal, overlap, relative velocity at the contact point) and
+//! then calls [`touching`] or [`separated`], which advance the contact's
+//! spring the way the integrator asks ([`SpringMode`]) and evaluate the
+//! contact law.
+//!
+//! **Determinism.** Pair forces are computed in parallel into a per-pair
+//! buffer; each particle then sums, in this order, its body force, its
+//! pairs as i, its pairs as j (both in the canonical (i, j) order of the
+//! list), its wall contact and its drag. No floating-point reduction depends
+//! on how rayon splits the work.
+
+use crate::engine::fluid::FluidForcing;
+use crate::engine::neighbor::{Pair, NONE};
+use crate::engine::stage::{Stage, StepStats};
+use crate::engine::state::{ContactHistory, FlowState};
+use crate::engine::stepper::Stepper;
+use crate::laws::contact::{rotate_into_plane, ContactForce, ContactModel, PairCoeffs};
+use crate::laws::fluid::shielding_factor;
+use glam::DVec3;
+use rayon::prelude::*;
+use std::time::Instant;
+
+/// How a force evaluation advances the tangential springs.
+#[derive(Clone, Copy)]
+pub(crate) enum SpringMode {
+    /// Verlet: s = rotate(s) + v_t dt, then Coulomb reset.
+    Verlet(f64),
+    /// RK4 stage 1: s = rotate(s), Coulomb reset; record v_t.
+    Rk4First,
+    /// RK4 later stage: s_stage = s0 + h v_t(prev); record v_t with weight w.
+    Rk4Stage(f64, f64),
+}
+
+/// Force on i and the tangential force's lever (`F_t x n`, to be scaled by
+/// each radius) of one pair.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct PairOut {
+    pub f: DVec3,
+    pub c: DVec3,
+}
+
+/// RK4 bookkeeping of one contact: the previous stage's tangential velocity
+/// and the weighted sum of the stages' tangential velocities.
+#[derive(Clone, Copy, Default)]
+pub(crate) struct Rk4Hist {
+    pub vt_prev: DVec3,
+    pub vt_acc: DVec3,
+}
+
+/// Positions, velocities and properties a force evaluation reads.
+pub(crate) struct Kinematics<'a> {
+    pub pos: &'a [DVec3],
+    pub vel: &'a [DVec3],
+    pub omega: &'a [DVec3],
+    pub radius: &'a [f64],
+    pub fixed: &'a [bool],
+}
+
+/// A touching contact: advance its spring as `mode` says, evaluate the
+/// law for overlap `delta` (m), normal `n`, normal and tangential relative
+/// velocities `vn` (m/s) and `vt` (m/s), and record the RK4 history.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(crate) fn touching<C: ContactModel>(
+    law: &C,
+    c: &PairCoeffs,
+    delta: f64,
+    n: DVec3,
+    vn: f64,
+    vt: DVec3,
+    spring: &mut DVec3,
+    hist: Option<&mut Rk4Hist>,
+    mode: SpringMode,
+) -> ContactForce {
+    let s_in = match mode {
+        SpringMode::Verlet(dt) => rotate_into_plane(*spring, n) + dt * vt,
+        SpringMode::Rk4First => rotate_into_plane(*spring, n),
+        SpringMode::Rk4Stage(hh, _) => {
+            let prev = hist.as_ref().map(|r| r.vt_prev).unwrap_or_default();
+            rotate_into_plane(*spring + hh * prev, n)
+        }
+    };
+    let cf = law.force(c, delta, n, vn, vt, s_in);
+    match mode {
+        SpringMode::Verlet(_) | SpringMode::Rk4First => *spring = cf.spring,
+        SpringMode::Rk4Stage(..) => {}
+    }
+    if let Some(r) = hist {
+        match mode {
+            SpringMode::Rk4First => {
+                r.vt_prev = vt;
+                r.vt_acc = vt;
+            }
+            SpringMode::Rk4Stage(_, w) => {
+                r.vt_prev = vt;
+                r.vt_acc += w * vt;
+            }
+            SpringMode::Verlet(_) => {}
+        }
+    }
+    cf
+}
+
+/// A contact that does not touch: the spring (and its RK4 history) end.
+#[inline(always)]
+pub(crate) fn separated(spring: &mut DVec3, hist: Option<&mut Rk4Hist>, mode: SpringMode) {
+    if let SpringMode::Verlet(_) | SpringMode::Rk4First = mode {
+        *spring = DVec3::ZERO;
+    }
+    if let Some(r) = hist {
+        r.vt_prev = DVec3::ZERO;
+        if let SpringMode::Rk4First = mode {
+            r.vt_acc = DVec3::ZERO;
+        }
+    }
+}
+
+/// The RK4 history of a contact, or none for Verlet.
+#[inline(always)]
+fn hist_for(mode: SpringMode, r: &mut Rk4Hist) -> Option<&mut Rk4Hist> {
+    match mode {
+        SpringMode::Verlet(_) => None,
+        _ => Some(r),
+    }
+}
+
+/// One candidate pair: its force into `o`; returns (touching, overlap).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn pair_kernel<C: ContactModel>(
+    law: &C,
+    k: &Kinematics,
+    p: &Pair,
+    spring: &mut DVec3,
+    o: &mut PairOut,
+    r: Option<&mut Rk4Hist>,
+    mode: SpringMode,
+) -> (usize, f64) {
+    let (i, j) = (p.i as usize, p.j as usize);
+    let d = k.pos[i] - (k.pos[j] + p.shift);
+    let (ri, rj) = (k.radius[i], k.radius[j]);
+    let rs = ri + rj;
+    let r2 = d.length_squared();
+    if r2 >= rs * rs {
+        separated(spring, r, mode);
+        *o = PairOut::default();
+        return (0, 0.0);
+    }
+    let dist = r2.sqrt();
+    let n = d * (1.0 / dist);
+    let delta = rs - dist;
+    let v_rel = k.vel[i] - k.vel[j] - (ri * k.omega[i] + rj * k.omega[j]).cross(n);
+    let vn = v_rel.dot(n);
+    let vt = v_rel - vn * n;
+    let cf = touching(law, &p.coeffs, delta, n, vn, vt, spring, r, mode);
+    o.f = cf.force;
+    o.c = cf.ft.cross(n);
+    (1, delta)
+}
+
+impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
+    /// Shielding factors and drag of every free particle (flow phase).
+    fn fluid_stage(&mut self, k: &Kinematics, flow: FlowState) {
+        let t0 = Instant::now();
+        if flow.drag_on && self.drag.is_some() {
+            let fluid = &self.forcing.flow;
+            let ups = &self.nl.upstream;
+            let z_zero = flow.z_zero;
+            let shielding = self.drag == Some(true) && !ups.is_empty();
+            self.fluid_f
+                .par_iter_mut()
+                .zip(self.shield.par_iter_mut())
+                .enumerate()
+                .with_min_len(256)
+                .for_each(|(i, (ff, sh))| {
+                    if k.fixed[i] {
+                        *ff = DVec3::ZERO;
+                        return;
+                    }
+                    let mut s = 1.0;
+                    if shielding {
+                        let (j, shift) = ups[i];
+                        if j != NONE {
+                            let j = j as usize;
+                            let pj = k.pos[j] + shift;
+                            let l_d = k.pos[i].x - pj.x;
+                            let h_p = (pj.z + k.radius[j]) - (k.pos[i].z + k.radius[i]);
+                            s = shielding_factor(l_d, h_p);
+                        }
+                    }
+                    *sh = s;
+                    *ff = fluid.force(k.pos[i], k.vel[i], 2.0 * k.radius[i], s, z_zero);
+                });
+        }
+        self.times.add(Stage::Fluid, t0.elapsed());
+    }
+
+    /// Pair forces into the per-pair buffer; returns (touching, largest overlap).
+    fn pair_stage(
+        &mut self,
+        k: &Kinematics,
+        springs: &mut [DVec3],
+        mode: SpringMode,
+    ) -> (usize, f64) {
+        let law = &self.contact;
+        let red = |a: (usize, f64), b: (usize, f64)| (a.0 + b.0, a.1.max(b.1));
+        let pairs = self.nl.pairs.par_iter().zip(springs.par_iter_mut());
+        match mode {
+            SpringMode::Verlet(_) => pairs
+                .zip(self.out.par_iter_mut())
+                .with_min_len(1024)
+                .map(|((p, s), o)| pair_kernel(law, k, p, s, o, None, mode))
+                .reduce(|| (0, 0.0), red),
+            _ => pairs
+                .zip(self.out.par_iter_mut())
+                .zip(self.rk_pairs.par_iter_mut())
+                .with_min_len(1024)
+                .map(|(((p, s), o), r)| pair_kernel(law, k, p, s, o, Some(r), mode))
+                .reduce(|| (0, 0.0), red),
+        }
+    }
+
+    /// Evaluate all forces and torques at the kinematic state `k`, advancing
+    /// the contact history as `mode` says.
+    pub(crate) fn eval(
+        &mut self,
+        k: &Kinematics,
+        contacts: &mut ContactHistory,
+        flow: FlowState,
+        mode: SpringMode,
+        force: &mut [DVec3],
+        torque: &mut [DVec3],
+    ) -> StepStats {
+        self.fluid_stage(k, flow);
+        let t0 = Instant::now();
+        let (npairs_touch, max_pair) = self.pair_stage(k, &mut contacts.springs, mode);
+
+        // gather per particle: body, pairs (canonical order), wall, drag
+        let nl = &self.nl;
+        let out = &self.out;
+        let props = &self.props;
+        let fluid_f = &self.fluid_f;
+        let drag_on = flow.drag_on && self.drag.is_some();
+        let wall = self.wall;
+        let law = &self.contact;
+        let (wall_touch, max_wall) = force
+            .par_iter_mut()
+            .zip(torque.par_iter_mut())
+            .zip(contacts.wall.par_iter_mut())
+            .zip(self.rk_wall.par_iter_mut())
+            .enumerate()
+            .with_min_len(256)
+            .map(|(i, (((f, t), ws), rw))| {
+                if k.fixed[i] {
+                    *f = DVec3::ZERO;
+                    *t = DVec3::ZERO;
+                    return (0usize, 0.0f64);
+                }
+                let mut fs = props.body[i];
+                let mut cs = DVec3::ZERO;
+                for o in &out[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
+                    fs += o.f;
+                    cs += o.c;
+                }
+                for &pidx in &nl.rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
+                    let o = &out[pidx as usize];
+                    fs -= o.f;
+                    cs += o.c;
+                }
+                let r = k.radius[i];
+                let mut tq = r * cs;
+                let mut touch = (0usize, 0.0f64);
+                if wall {
+                    let delta = r - k.pos[i].z;
+                    if delta > 0.0 {
+                        let n = DVec3::Z;
+                        let v_rel = k.vel[i] - (r * k.omega[i]).cross(n);
+                        let vn = v_rel.z;
+                        let vt = DVec3::new(v_rel.x, v_rel.y, 0.0);
+                        let h = hist_for(mode, rw);
+                        let cf = touching(law, &props.wall[i], delta, n, vn, vt, ws, h, mode);
+                        fs += cf.force;
+                        tq += r * cf.ft.cross(n);
+                        touch = (1, delta);
+                    } else {
+                        separated(ws, hist_for(mode, rw), mode);
+                    }
+                }
+                if drag_on {
+                    fs += fluid_f[i];
+                }
+                *f = fs;
+                *t = tq;
+                touch
+            })
+            .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));
+        self.times.add(Stage::Contacts, t0.elapsed());
+        StepStats {
+            max_overlap: max_pair.max(max_wall),
+            contacts: npairs_touch + wall_touch,
+        }
+    }
+}
