@@ -115,6 +115,9 @@ fn shielded_sphere_feels_less_drag_in_a_run() {
     // Two spheres on a fixed line; the upstream one protrudes: the downstream
     // one's factor is erf((l_d - h_p)/(5 h_p)).
     let mut c = Config::preset("paper-3").unwrap();
+    // the paper-3 stress in Pa, so that it survives switching gravity off
+    c.flow.tau0 = Some(c.tau0());
+    c.flow.tau_star = None;
     c.domain.gravity = [0.0; 3];
     c.domain.wall = false;
     c.flow.buoyancy = false;
@@ -141,4 +144,24 @@ fn shielded_sphere_feels_less_drag_in_a_run() {
         s.shielding_factors()[1]
     );
     assert_eq!(s.shielding_factors()[0], 1.0);
+    // and the drag each feels (no gravity, no wall, no contact: the force
+    // is the drag alone): 1/2 rho_f A (24 nu/d + 4 sqrt(nu |u|/d) + 0.4 |u|) u
+    // with u = S u_f(z_c), u_f from the log law above z_zero = 0
+    let f = LogLawFlow::from_config(&c);
+    let z0 = 3.5 * D / 30.0;
+    for (k, zc, sk) in [(0, z + hp, 1.0), (1, z, expect)] {
+        let uf = f.u_tau / 0.41 * ((zc + z0) / z0).ln();
+        let u = sk * uf;
+        let area = std::f64::consts::PI / 4.0 * D * D;
+        let fd = 0.5 * 1000.0 * area * (24.0e-6 / D + 4.0 * (1e-6 * u / D).sqrt() + 0.4 * u) * u;
+        let got = st.force[k];
+        assert!(
+            (got.x - fd).abs() < 1e-12 * fd && got.y == 0.0 && got.z == 0.0,
+            "sphere {k}: drag {got:?}, expected ({fd}, 0, 0)"
+        );
+    }
+    // paper-3's stress gives a real drag (u_tau = 0.107 m/s), which the
+    // shielded sphere feels less of, by more than its factor S
+    assert!(f.u_tau > 0.1 && st.force[0].x > 1e-4);
+    assert!(st.force[1].x < expect * st.force[0].x);
 }

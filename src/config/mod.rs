@@ -791,9 +791,15 @@ impl Config {
         }
     }
 
-    /// Bed shear stress tau0, Pa.
+    /// Bed shear stress tau0, Pa: as given, or tau* (rho_s - rho_f) g d50.
+    /// (Taken as given, not through tau*, so that it stays finite without
+    /// gravity.)
     pub fn tau0(&self) -> f64 {
-        self.tau_star() * self.shields_scale()
+        match (self.flow.tau_star, self.flow.tau0) {
+            (Some(t), _) => t * self.shields_scale(),
+            (None, Some(t0)) => t0,
+            _ => 0.0,
+        }
     }
 
     /// (rho_s - rho_f) g d50, Pa.
@@ -947,7 +953,15 @@ impl Config {
                         "the log-law flow needs tau_star or tau0",
                     ))
                 }
-                (Some(t), None) => pos("flow.tau_star", t)?,
+                (Some(t), None) => {
+                    pos("flow.tau_star", t)?;
+                    if self.g() == 0.0 {
+                        return Err(InputError::key(
+                            "flow.tau_star",
+                            "a Shields number needs gravity (tau0 = tau* (rho_s - rho_f) g d50) and domain.gravity is zero: give flow.tau0 in Pa instead",
+                        ));
+                    }
+                }
                 (None, Some(t)) => pos("flow.tau0", t)?,
             }
             if f.buoyancy && self.particles.density <= f.density {
@@ -1284,5 +1298,23 @@ mod tests {
         assert!((c2.tau_star() - 0.1).abs() < 1e-8);
         // u_tau = sqrt(11.49/1000) = 0.1072 m/s
         assert!((c2.u_tau() - 0.107_203).abs() < 1e-5);
+    }
+
+    #[test]
+    fn tau0_without_gravity_stays_finite() {
+        // tau0 = 1 Pa without gravity: u_tau = sqrt(1/1000) = 0.0316228 m/s
+        // (before, tau0 went through tau* = tau0/0 and came back as NaN)
+        let text = "[domain]\ngravity = [0.0, 0.0, 0.0]\n[flow]\ntau0 = 1.0\n";
+        let c = Config::from_toml_str(text, "t", &[]).unwrap();
+        c.validate().unwrap();
+        assert_eq!(c.tau0(), 1.0);
+        assert!((c.u_tau() - 0.031_622_776_6).abs() < 1e-10);
+        // a Shields number without gravity is refused, naming the key
+        let text = "[domain]\ngravity = [0.0, 0.0, 0.0]\n[flow]\ntau_star = 0.1\n";
+        let e = Config::from_toml_str(text, "t", &[])
+            .and_then(|c| c.validate())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("flow.tau_star") && e.contains("tau0"), "{e}");
     }
 }
