@@ -165,3 +165,33 @@ fn shielded_sphere_feels_less_drag_in_a_run() {
     assert!(f.u_tau > 0.1 && st.force[0].x > 1e-4);
     assert!(st.force[1].x < expect * st.force[0].x);
 }
+
+#[test]
+fn body_acceleration_accelerates_a_free_grain_through_its_added_mass() {
+    // domain.body_acceleration = (1, 0, 0) m/s^2 on a submerged sphere in
+    // still water, no gravity, no drag: m du/dt = m a with the inertial mass
+    // m + c_m rho_f V, so du/dt = a m / (m + 0.5 rho_f V) = a 2650/3150.
+    for integ in [IntegratorKind::Verlet, IntegratorKind::Rk4] {
+        let mut c = still_water(dry(integ), false);
+        c.domain.body_acceleration = [1.0, 0.0, 0.0];
+        c.time.dt = 1e-5;
+        c.validate().unwrap();
+        let mut st = state(&[DVec3::new(0.05, 0.05, 0.05)], &[DVec3::ZERO], &[D]);
+        let mut s = Stepper::from_config(&c, &st);
+        s.init_forces(&mut st);
+        for _ in 0..1000 {
+            s.step(&mut st);
+        }
+        // constant force: both integrators are exact for the velocity
+        let want = 0.01 * 2650.0 / 3150.0;
+        assert!(
+            (st.vel[0].x - want).abs() < 1e-12,
+            "{integ:?}: u = {} after 10 ms, expected {want}",
+            st.vel[0].x
+        );
+        assert_eq!((st.vel[0].y, st.vel[0].z), (0.0, 0.0));
+        // and x = a' t^2 / 2
+        let dx = st.pos[0].x - 0.05;
+        assert!((dx - 0.5 * want * 0.01).abs() < 1e-12, "{integ:?}: dx {dx}");
+    }
+}

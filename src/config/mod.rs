@@ -45,6 +45,9 @@ pub struct Domain {
     pub wall: bool,
     /// Gravity vector, m/s^2.
     pub gravity: [f64; 3],
+    /// Extra constant acceleration of every free grain, m/s^2 (a body force
+    /// `m a`; zero: none, the paper's model).
+    pub body_acceleration: [f64; 3],
 }
 
 /// Particle material, sizes and initial configuration.
@@ -301,6 +304,7 @@ impl Default for Domain {
             ly: 0.085,
             wall: true,
             gravity: [0.0, 0.0, -9.81],
+            body_acceleration: [0.0; 3],
         }
     }
 }
@@ -456,6 +460,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ("domain.ly", "box width along y (periodic), m"),
     ("domain.wall", "flat frictional bottom wall at z = 0"),
     ("domain.gravity", "gravity vector, m/s^2"),
+    (
+        "domain.body_acceleration",
+        "extra constant acceleration a of every free grain (body force m a, e.g. a slope), m/s^2; [0, 0, 0]: none",
+    ),
     ("particles", "grain material, sizes and initial state"),
     (
         "particles.n",
@@ -868,6 +876,12 @@ impl Config {
             return Err(InputError::key(
                 "domain.gravity",
                 "must be three finite numbers",
+            ));
+        }
+        if d.body_acceleration.iter().any(|a| !a.is_finite()) {
+            return Err(InputError::key(
+                "domain.body_acceleration",
+                "must be three finite numbers, m/s^2",
             ));
         }
         let p = &self.particles;

@@ -7,6 +7,7 @@
 //! | gravity `m g` | the body force | 1 |
 //! | buoyancy `-rho_f V g` | lowers the gravitating mass to `m - rho_f V` | 3 |
 //! | added mass `c_m rho_f V` | raises the inertial mass to `m + c_m rho_f V` (translation only) | 3 |
+//! | body acceleration `m a` | added to the body force (`domain.body_acceleration`, off by default) | - |
 //! | drag with shielding | a force evaluated every step from the flow ([`FluidForcing`]) | 3 |
 //!
 //! Constant terms are folded into per-particle constants
@@ -28,6 +29,9 @@ pub enum Term {
     Buoyancy,
     /// Added mass with coefficient `c_m`: inertial mass `m + c_m rho_f V`.
     AddedMass(f64),
+    /// A constant extra acceleration `a` (m/s^2) of every grain: body force
+    /// `m a`.
+    BodyAcceleration(DVec3),
     /// Drag of the flow (in the flow phase), with the shielding factor when
     /// `shielding` is on.
     Drag { shielding: bool },
@@ -77,6 +81,10 @@ impl Forcing<LogLawFlow> {
         if f.enabled && f.added_mass {
             terms.push(Term::AddedMass(f.added_mass_coefficient));
         }
+        let a = DVec3::from_array(cfg.domain.body_acceleration);
+        if a != DVec3::ZERO {
+            terms.push(Term::BodyAcceleration(a));
+        }
         if f.enabled && f.drag {
             terms.push(Term::Drag {
                 shielding: f.shielding,
@@ -119,6 +127,14 @@ impl<F: FluidForcing> Forcing<F> {
                 _ => None,
             })
             .unwrap_or(0.0);
+        let accel: DVec3 = self
+            .terms
+            .iter()
+            .filter_map(|t| match t {
+                Term::BodyAcceleration(a) => Some(*a),
+                _ => None,
+            })
+            .sum();
         let moduli = material.wall_moduli(wall == WallKind::Rigid);
         let n = state.len();
         let mut p = ParticleConstants {
@@ -141,11 +157,15 @@ impl<F: FluidForcing> Forcing<F> {
             });
             p.inv_i
                 .push(if fixed { 0.0 } else { 1.0 / (0.4 * m * r * r) });
-            p.body.push(if buoyant {
+            let mut body = if buoyant {
                 (m - self.rho_f * v) * self.g
             } else {
                 m * self.g
-            });
+            };
+            if accel != DVec3::ZERO {
+                body += m * accel;
+            }
+            p.body.push(body);
             p.wall
                 .push(PairCoeffs::new(r, m, moduli.0, moduli.1, material.alpha));
         }
