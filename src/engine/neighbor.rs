@@ -77,6 +77,25 @@ struct Grid {
 }
 
 impl Grid {
+    /// Cells of at least the largest cutoff `2 r_max + skin` (at least 3
+    /// per periodic direction), spanning the particles' heights.
+    fn new(pos: &[DVec3], geo: &Geometry) -> Grid {
+        let cut = 2.0 * geo.r_max + geo.skin;
+        let zmin = pos.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
+        let zmax = pos.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
+        let nx = ((geo.lx / cut).floor() as i64).max(3);
+        let ny = ((geo.ly / cut).floor() as i64).max(3);
+        let nz = (((zmax - zmin) / cut).floor() as i64 + 1).clamp(1, 1 << 20);
+        Grid {
+            nx,
+            ny,
+            nz,
+            wx: geo.lx / nx as f64,
+            wy: geo.ly / ny as f64,
+            wz: cut,
+            zmin,
+        }
+    }
     fn cell(&self, p: DVec3) -> (i64, i64, i64) {
         let cx = ((p.x / self.wx) as i64).clamp(0, self.nx - 1);
         let cy = ((p.y / self.wy) as i64).clamp(0, self.ny - 1);
@@ -112,24 +131,23 @@ impl NeighborList {
         geo: &Geometry,
         coeffs: &(dyn Fn(usize, usize) -> PairCoeffs + Sync),
     ) {
+        let grid = Grid::new(pos, geo);
+        self.bin(pos, &grid);
+        self.pairs = self.candidate_pairs(pos, radius, fixed, geo, &grid, coeffs);
+        self.index_pairs(pos.len());
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(pos);
+        self.upstream.clear();
+        if geo.shield_range > 0.0 {
+            self.upstream = self.upstream_neighbours(pos, radius, fixed, geo, &grid);
+        }
+        self.builds += 1;
+    }
+
+    /// Counting sort of the particles into the cells of `grid`.
+    fn bin(&mut self, pos: &[DVec3], grid: &Grid) {
         let n = pos.len();
-        let cut = 2.0 * geo.r_max + geo.skin;
-        let zmin = pos.iter().map(|p| p.z).fold(f64::INFINITY, f64::min);
-        let zmax = pos.iter().map(|p| p.z).fold(f64::NEG_INFINITY, f64::max);
-        let nx = ((geo.lx / cut).floor() as i64).max(3);
-        let ny = ((geo.ly / cut).floor() as i64).max(3);
-        let nz = (((zmax - zmin) / cut).floor() as i64 + 1).clamp(1, 1 << 20);
-        let grid = Grid {
-            nx,
-            ny,
-            nz,
-            wx: geo.lx / nx as f64,
-            wy: geo.ly / ny as f64,
-            wz: cut,
-            zmin,
-        };
-        let ncell = (nx * ny * nz) as usize;
-        // counting sort of particles into cells
+        let ncell = (grid.nx * grid.ny * grid.nz) as usize;
         self.cell_of.clear();
         self.cell_of.extend(pos.iter().map(|p| {
             let (a, b, c) = grid.cell(*p);
@@ -145,19 +163,31 @@ impl NeighborList {
         }
         self.cell_items.clear();
         self.cell_items.resize(n, 0);
-        {
-            let mut fill = self.cell_start.clone();
-            for (idx, &c) in self.cell_of.iter().enumerate() {
-                self.cell_items[fill[c as usize] as usize] = idx as u32;
-                fill[c as usize] += 1;
-            }
+        let mut fill = self.cell_start.clone();
+        for (idx, &c) in self.cell_of.iter().enumerate() {
+            self.cell_items[fill[c as usize] as usize] = idx as u32;
+            fill[c as usize] += 1;
         }
-        let cell_start = &self.cell_start;
-        let cell_items = &self.cell_items;
-        let grid = &grid;
+    }
 
-        // Candidate pairs per block of particles, in (i, j) order.
+    /// The particles of cell `cid`.
+    fn cell(&self, cid: usize) -> &[u32] {
+        &self.cell_items[self.cell_start[cid] as usize..self.cell_start[cid + 1] as usize]
+    }
+
+    /// Candidate pairs (i < j, within `r_i + r_j + skin`) in (i, j) order,
+    /// found in parallel per block of particles.
+    fn candidate_pairs(
+        &self,
+        pos: &[DVec3],
+        radius: &[f64],
+        fixed: &[bool],
+        geo: &Geometry,
+        grid: &Grid,
+        coeffs: &(dyn Fn(usize, usize) -> PairCoeffs + Sync),
+    ) -> Vec<Pair> {
         const BLOCK: usize = 256;
+        let n = pos.len();
         let nblocks = n.div_ceil(BLOCK);
         let blocks: Vec<Vec<Pair>> = (0..nblocks)
             .into_par_iter()
@@ -177,11 +207,8 @@ impl NeighborList {
                             let (y, sy) = wrap(cy + dy, grid.ny);
                             for dx in -1..=1 {
                                 let (x, sx) = wrap(cx + dx, grid.nx);
-                                let cid = grid.id(x, y, z);
                                 let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
-                                for &j in &cell_items
-                                    [cell_start[cid] as usize..cell_start[cid + 1] as usize]
-                                {
+                                for &j in self.cell(grid.id(x, y, z)) {
                                     let j = j as usize;
                                     if j <= i || (fixed[i] && fixed[j]) {
                                         continue;
@@ -206,12 +233,15 @@ impl NeighborList {
                 out
             })
             .collect();
-
-        self.pairs.clear();
+        let mut pairs = Vec::with_capacity(blocks.iter().map(|b| b.len()).sum());
         for b in &blocks {
-            self.pairs.extend_from_slice(b);
+            pairs.extend_from_slice(b);
         }
-        // CSR indices
+        pairs
+    }
+
+    /// CSR indices of the pairs by their first and by their second particle.
+    fn index_pairs(&mut self, n: usize) {
         self.own_start.clear();
         self.own_start.resize(n + 1, 0);
         self.rev_start.clear();
@@ -226,71 +256,68 @@ impl NeighborList {
         }
         self.rev.clear();
         self.rev.resize(self.pairs.len(), 0);
-        {
-            let mut fill = self.rev_start.clone();
-            for (idx, p) in self.pairs.iter().enumerate() {
-                let j = p.j as usize;
-                self.rev[fill[j] as usize] = idx as u32;
-                fill[j] += 1;
-            }
+        let mut fill = self.rev_start.clone();
+        for (idx, p) in self.pairs.iter().enumerate() {
+            let j = p.j as usize;
+            self.rev[fill[j] as usize] = idx as u32;
+            fill[j] += 1;
         }
-        self.ref_pos.clear();
-        self.ref_pos.extend_from_slice(pos);
+    }
 
-        // Shielding: nearest upstream particle whose frontal (y-z) footprint overlaps.
-        self.upstream.clear();
-        if geo.shield_range > 0.0 {
-            let kx = ((geo.shield_range / grid.wx).ceil() as i64).min(grid.nx - 1);
-            let ups: Vec<(u32, DVec3)> = (0..n)
-                .into_par_iter()
-                .map(|i| {
-                    if fixed[i] {
-                        return (NONE, DVec3::ZERO);
+    /// Shielding: for each free particle the nearest upstream particle whose
+    /// frontal (y-z) footprint overlaps, within the shielding range.
+    fn upstream_neighbours(
+        &self,
+        pos: &[DVec3],
+        radius: &[f64],
+        fixed: &[bool],
+        geo: &Geometry,
+        grid: &Grid,
+    ) -> Vec<(u32, DVec3)> {
+        let kx = ((geo.shield_range / grid.wx).ceil() as i64).min(grid.nx - 1);
+        (0..pos.len())
+            .into_par_iter()
+            .map(|i| {
+                if fixed[i] {
+                    return (NONE, DVec3::ZERO);
+                }
+                let pi = pos[i];
+                let (cx, cy, cz) = grid.cell(pi);
+                let mut best = (NONE, DVec3::ZERO);
+                let mut best_dx = geo.shield_range;
+                for dz in -1..=1 {
+                    let z = cz + dz;
+                    if z < 0 || z >= grid.nz {
+                        continue;
                     }
-                    let pi = pos[i];
-                    let (cx, cy, cz) = grid.cell(pi);
-                    let mut best = (NONE, DVec3::ZERO);
-                    let mut best_dx = geo.shield_range;
-                    for dz in -1..=1 {
-                        let z = cz + dz;
-                        if z < 0 || z >= grid.nz {
-                            continue;
-                        }
-                        for dy in -1..=1 {
-                            let (y, sy) = wrap(cy + dy, grid.ny);
-                            for dx in -kx..=0 {
-                                let (x, sx) = wrap(cx + dx, grid.nx);
-                                let cid = grid.id(x, y, z);
-                                let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
-                                for &j in &cell_items
-                                    [cell_start[cid] as usize..cell_start[cid + 1] as usize]
+                    for dy in -1..=1 {
+                        let (y, sy) = wrap(cy + dy, grid.ny);
+                        for dx in -kx..=0 {
+                            let (x, sx) = wrap(cx + dx, grid.nx);
+                            let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
+                            for &j in self.cell(grid.id(x, y, z)) {
+                                let j = j as usize;
+                                if j == i {
+                                    continue;
+                                }
+                                let pj = pos[j] + shift;
+                                let ddx = pi.x - pj.x;
+                                let rs = radius[i] + radius[j];
+                                let (ddy, ddz) = (pi.y - pj.y, pi.z - pj.z);
+                                if ddx > 0.0
+                                    && (ddx < best_dx || (ddx == best_dx && j < best.0 as usize))
+                                    && ddy * ddy + ddz * ddz < rs * rs
                                 {
-                                    let j = j as usize;
-                                    if j == i {
-                                        continue;
-                                    }
-                                    let pj = pos[j] + shift;
-                                    let ddx = pi.x - pj.x;
-                                    let rs = radius[i] + radius[j];
-                                    let (ddy, ddz) = (pi.y - pj.y, pi.z - pj.z);
-                                    if ddx > 0.0
-                                        && (ddx < best_dx
-                                            || (ddx == best_dx && j < best.0 as usize))
-                                        && ddy * ddy + ddz * ddz < rs * rs
-                                    {
-                                        best_dx = ddx;
-                                        best = (j as u32, shift);
-                                    }
+                                    best_dx = ddx;
+                                    best = (j as u32, shift);
                                 }
                             }
                         }
                     }
-                    best
-                })
-                .collect();
-            self.upstream = ups;
-        }
-        self.builds += 1;
+                }
+                best
+            })
+            .collect()
     }
 }
 
