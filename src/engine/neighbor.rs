@@ -170,6 +170,36 @@ impl NeighborList {
         }
     }
 
+    /// Visit the particles of the cells around `p` (x offsets `dxs`, y and
+    /// z offsets -1..=1, periodic in x and y) with the periodic shift of
+    /// their cell, in a fixed order.
+    fn visit(
+        &self,
+        grid: &Grid,
+        geo: &Geometry,
+        p: DVec3,
+        dxs: std::ops::RangeInclusive<i64>,
+        mut f: impl FnMut(u32, DVec3),
+    ) {
+        let (cx, cy, cz) = grid.cell(p);
+        for dz in -1..=1 {
+            let z = cz + dz;
+            if z < 0 || z >= grid.nz {
+                continue;
+            }
+            for dy in -1..=1 {
+                let (y, sy) = wrap(cy + dy, grid.ny);
+                for dx in dxs.clone() {
+                    let (x, sx) = wrap(cx + dx, grid.nx);
+                    let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
+                    for &j in self.cell(grid.id(x, y, z)) {
+                        f(j, shift);
+                    }
+                }
+            }
+        }
+    }
+
     /// The particles of cell `cid`.
     fn cell(&self, cid: usize) -> &[u32] {
         &self.cell_items[self.cell_start[cid] as usize..self.cell_start[cid + 1] as usize]
@@ -197,36 +227,22 @@ impl NeighborList {
                 for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
                     row.clear();
                     let pi = pos[i];
-                    let (cx, cy, cz) = grid.cell(pi);
-                    for dz in -1..=1 {
-                        let z = cz + dz;
-                        if z < 0 || z >= grid.nz {
-                            continue;
+                    self.visit(grid, geo, pi, -1..=1, |j, shift| {
+                        let j = j as usize;
+                        if j <= i || (fixed[i] && fixed[j]) {
+                            return;
                         }
-                        for dy in -1..=1 {
-                            let (y, sy) = wrap(cy + dy, grid.ny);
-                            for dx in -1..=1 {
-                                let (x, sx) = wrap(cx + dx, grid.nx);
-                                let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
-                                for &j in self.cell(grid.id(x, y, z)) {
-                                    let j = j as usize;
-                                    if j <= i || (fixed[i] && fixed[j]) {
-                                        continue;
-                                    }
-                                    let d = pi - (pos[j] + shift);
-                                    let rc = radius[i] + radius[j] + geo.skin;
-                                    if d.length_squared() < rc * rc {
-                                        row.push(Pair {
-                                            i: i as u32,
-                                            j: j as u32,
-                                            shift,
-                                            coeffs: coeffs(i, j),
-                                        });
-                                    }
-                                }
-                            }
+                        let d = pi - (pos[j] + shift);
+                        let rc = radius[i] + radius[j] + geo.skin;
+                        if d.length_squared() < rc * rc {
+                            row.push(Pair {
+                                i: i as u32,
+                                j: j as u32,
+                                shift,
+                                coeffs: coeffs(i, j),
+                            });
                         }
-                    }
+                    });
                     row.sort_unstable_by_key(|p| p.j);
                     out.extend_from_slice(&row);
                 }
@@ -282,39 +298,25 @@ impl NeighborList {
                     return (NONE, DVec3::ZERO);
                 }
                 let pi = pos[i];
-                let (cx, cy, cz) = grid.cell(pi);
                 let mut best = (NONE, DVec3::ZERO);
                 let mut best_dx = geo.shield_range;
-                for dz in -1..=1 {
-                    let z = cz + dz;
-                    if z < 0 || z >= grid.nz {
-                        continue;
+                self.visit(grid, geo, pi, -kx..=0, |j, shift| {
+                    let j = j as usize;
+                    if j == i {
+                        return;
                     }
-                    for dy in -1..=1 {
-                        let (y, sy) = wrap(cy + dy, grid.ny);
-                        for dx in -kx..=0 {
-                            let (x, sx) = wrap(cx + dx, grid.nx);
-                            let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
-                            for &j in self.cell(grid.id(x, y, z)) {
-                                let j = j as usize;
-                                if j == i {
-                                    continue;
-                                }
-                                let pj = pos[j] + shift;
-                                let ddx = pi.x - pj.x;
-                                let rs = radius[i] + radius[j];
-                                let (ddy, ddz) = (pi.y - pj.y, pi.z - pj.z);
-                                if ddx > 0.0
-                                    && (ddx < best_dx || (ddx == best_dx && j < best.0 as usize))
-                                    && ddy * ddy + ddz * ddz < rs * rs
-                                {
-                                    best_dx = ddx;
-                                    best = (j as u32, shift);
-                                }
-                            }
-                        }
+                    let pj = pos[j] + shift;
+                    let ddx = pi.x - pj.x;
+                    let rs = radius[i] + radius[j];
+                    let (ddy, ddz) = (pi.y - pj.y, pi.z - pj.z);
+                    if ddx > 0.0
+                        && (ddx < best_dx || (ddx == best_dx && j < best.0 as usize))
+                        && ddy * ddy + ddz * ddz < rs * rs
+                    {
+                        best_dx = ddx;
+                        best = (j as u32, shift);
                     }
-                }
+                });
                 best
             })
             .collect()
