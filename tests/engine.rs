@@ -2,6 +2,7 @@
 
 mod common;
 use bedload::config::{Config, IntegratorKind};
+use bedload::engine::kernel::KernelPath;
 use bedload::engine::stepper::Stepper;
 use bedload::protocol::run::initial_state;
 use common::*;
@@ -76,6 +77,12 @@ fn small_bed_config(integ: IntegratorKind) -> Config {
 }
 
 fn run_in_pool(threads: usize, integ: IntegratorKind) -> bedload::State {
+    run_on(threads, integ, KernelPath::detect(), 8000)
+}
+
+/// A bed of falling, colliding grains, then the fluid on, on `threads`
+/// threads with the pair kernel `path`; `steps` steps of falling.
+fn run_on(threads: usize, integ: IntegratorKind, path: KernelPath, steps: usize) -> bedload::State {
     let cfg = small_bed_config(integ);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -92,9 +99,10 @@ fn run_in_pool(threads: usize, integ: IntegratorKind) -> bedload::State {
             );
         }
         let mut s = Stepper::from_config(&cfg, &st);
+        s.kernel = path;
         s.init_forces(&mut st);
         // falling, colliding grains
-        for _ in 0..8000 {
+        for _ in 0..steps {
             s.step(&mut st);
         }
         // then the fluid on
@@ -178,4 +186,28 @@ fn a_run_on_a_saved_bed_repeats_the_settling_run_exactly() {
         .parse()
         .unwrap();
     assert!(last > 0.0, "no transport at tau* = 0.3");
+}
+
+#[test]
+fn every_kernel_path_gives_the_same_bits() {
+    // the scalar kernel, and the vectorised one compiled for 2, 4 (AVX2)
+    // and 8 (AVX-512) lanes where the CPU has them: the same IEEE
+    // operations in the same order, so the same state to the last bit
+    let bits = |s: &bedload::State| postcard::to_allocvec(s).unwrap();
+    for integ in [IntegratorKind::Verlet, IntegratorKind::Rk4] {
+        let reference = run_on(1, integ, KernelPath::Scalar, 8000);
+        let touching = reference.contacts.nonzero_pairs().len();
+        assert!(touching > 10, "{integ:?}: only {touching} contacts");
+        for path in KernelPath::ALL {
+            if path == KernelPath::Scalar || !path.available() {
+                continue;
+            }
+            let s = run_on(2, integ, path, 8000);
+            assert!(
+                bits(&s) == bits(&reference),
+                "{integ:?}: the {} kernel differs from the scalar one",
+                path.name()
+            );
+        }
+    }
 }

@@ -106,9 +106,10 @@ pub fn run(a: BenchArgs) -> Result<()> {
                         "neighbour list"
                     );
                     eprintln!(
-                        "  {} candidate pairs, {} contacts",
+                        "  {} candidate pairs, {} contacts, pair kernel {} (BEDLOAD_KERNEL to force one)",
                         stp.nl.pairs.len(),
-                        stats.contacts
+                        stats.contacts,
+                        stp.kernel.name()
                     );
                     let mut rates = vec![];
                     let mut times = vec![];

@@ -14,6 +14,7 @@
 //! on how rayon splits the work.
 
 use crate::engine::fluid::FluidForcing;
+use crate::engine::kernel::{self, HmParams, KernelPath};
 use crate::engine::neighbor::{Pair, NONE};
 use crate::engine::stage::{Stage, StepStats};
 use crate::engine::state::{ContactHistory, FlowState};
@@ -206,8 +207,44 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         springs: &mut [DVec3],
         mode: SpringMode,
     ) -> (usize, f64) {
-        let law = &self.contact;
         let red = |a: (usize, f64), b: (usize, f64)| (a.0 + b.0, a.1.max(b.1));
+        if let (Some((mu, no_attraction)), true) =
+            (self.contact.paper_law(), self.kernel != KernelPath::Scalar)
+        {
+            const CHUNK: usize = kernel::MAX_CHUNK;
+            let (path, law) = (self.kernel, HmParams { mu, no_attraction });
+            let p = kernel::Particles {
+                pos: k.pos,
+                vel: k.vel,
+                omega: k.omega,
+                radius: k.radius,
+            };
+            let chunks = self
+                .nl
+                .pairs
+                .par_chunks(CHUNK)
+                .zip(springs.par_chunks_mut(CHUNK))
+                .zip(self.out.par_chunks_mut(CHUNK));
+            let run = |pairs, springs, out, hist| {
+                let c = kernel::Chunk {
+                    pairs,
+                    springs,
+                    out,
+                    hist,
+                };
+                kernel::pairs_hertz_mindlin(path, law, &p, c, mode)
+            };
+            return match mode {
+                SpringMode::Verlet(_) => chunks
+                    .map(|((pr, s), o)| run(pr, s, o, &mut []))
+                    .reduce(|| (0, 0.0), red),
+                _ => chunks
+                    .zip(self.rk_pairs.par_chunks_mut(CHUNK))
+                    .map(|(((pr, s), o), h)| run(pr, s, o, h))
+                    .reduce(|| (0, 0.0), red),
+            };
+        }
+        let law = &self.contact;
         let pairs = self.nl.pairs.par_iter().zip(springs.par_iter_mut());
         match mode {
             SpringMode::Verlet(_) => pairs

@@ -5,6 +5,7 @@
 pub mod fluid;
 pub mod forces;
 pub mod forcing;
+pub mod kernel;
 pub mod neighbor;
 pub mod stage;
 pub mod state;

@@ -22,6 +22,7 @@ use crate::config::{Config, IntegratorKind};
 use crate::engine::fluid::{FluidForcing, LogLawFlow};
 use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
 use crate::engine::forcing::{Forcing, ParticleConstants};
+use crate::engine::kernel::KernelPath;
 use crate::engine::neighbor::{Geometry, NeighborList};
 pub use crate::engine::stage::{Stage, StageTimes, StepStats};
 use crate::engine::state::State;
@@ -67,6 +68,9 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     aw: Vec<DVec3>,
     sf: Vec<DVec3>,
     st: Vec<DVec3>,
+    /// Which pair kernel runs (the vectorised one for the paper's law,
+    /// chosen from the CPU's features; every path gives the same bits).
+    pub kernel: KernelPath,
     /// Stage timings.
     pub times: StageTimes,
     /// Whether the list must be rebuilt before the next step.
@@ -129,6 +133,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             aw: vec![DVec3::ZERO; n],
             sf: vec![DVec3::ZERO; n],
             st: vec![DVec3::ZERO; n],
+            kernel: KernelPath::detect(),
             times: StageTimes::default(),
             force_rebuild: true,
         };

@@ -149,7 +149,7 @@ impl Overlap {
 }
 
 /// Elastic normal force, N (positive pushes the grains apart).
-pub trait NormalForce: Copy + Send + Sync {
+pub trait NormalForce: Copy + Send + Sync + 'static {
     fn elastic(&self, c: &PairCoeffs, d: &Overlap) -> f64;
 }
 
@@ -165,7 +165,7 @@ impl NormalForce for Hertz {
 }
 
 /// Viscous damping of the normal and tangential motion.
-pub trait Damping: Copy + Send + Sync {
+pub trait Damping: Copy + Send + Sync + 'static {
     /// Normal damping force, N, for normal relative velocity `vn` (m/s,
     /// negative when approaching); it is subtracted from the elastic force.
     fn normal(&self, c: &PairCoeffs, d: &Overlap, vn: f64) -> f64;
@@ -191,7 +191,7 @@ impl Damping for Tsuji {
 }
 
 /// Tangential force with its spring history.
-pub trait Tangential: Copy + Send + Sync {
+pub trait Tangential: Copy + Send + Sync + 'static {
     /// Tangential force on i, N, and the spring after the friction law (m),
     /// for the spring `spring` (m, in the tangent plane), the tangential
     /// relative velocity `vt` (m/s), the damping coefficient `et` (kg/s) and
@@ -241,7 +241,7 @@ impl Tangential for MindlinCoulomb {
 }
 
 /// Rolling resistance: a torque on i opposing the relative rolling.
-pub trait Rolling: Copy + Send + Sync {
+pub trait Rolling: Copy + Send + Sync + 'static {
     /// Whether the model adds anything (lets the loop skip the call).
     const ACTIVE: bool;
     /// Rolling-resistance torque on i, N m.
@@ -287,6 +287,12 @@ pub trait ContactModel: Sync + Send {
         vt: DVec3,
         spring: DVec3,
     ) -> ContactForce;
+
+    /// `(mu, no_attraction)` when this is exactly the paper's law
+    /// ([`HertzMindlin`]), which has a vectorised kernel; `None` otherwise.
+    fn paper_law(&self) -> Option<(f64, bool)> {
+        None
+    }
 }
 
 /// A contact law composed of a normal force, a damping, a tangential and a
@@ -344,6 +350,12 @@ impl<N: NormalForce, D: Damping, T: Tangential, R: Rolling> ContactModel
             ft,
             spring: s,
         }
+    }
+
+    fn paper_law(&self) -> Option<(f64, bool)> {
+        (self as &dyn std::any::Any)
+            .downcast_ref::<HertzMindlin>()
+            .map(|h| (h.tangential.mu, h.no_attraction))
     }
 }
 

@@ -1,0 +1,430 @@
+//! The pair kernel of the paper's contact law, vectorised across candidate
+//! pairs.
+//!
+//! [`pairs_hertz_mindlin`] evaluates a chunk of candidate pairs `L` at a
+//! time as lane arrays (`[f64; L]`) that the compiler maps onto SIMD
+//! registers, with branches (touching or not, the no-attraction clamp, the
+//! Coulomb cap, the spring rotation's special cases) turned into per-lane
+//! selects. It is compiled three times, for AVX-512 (8 lanes), AVX2 (4) and
+//! the baseline (2 lanes, SSE2 on x86-64), and the path is chosen at run
+//! time from the CPU's features ([`KernelPath`]).
+//!
+//! **The same bits on every path.** Every lane performs the IEEE operations
+//! of the scalar kernel (`engine::forces`, written with glam) in the same
+//! order: the same products and sums with the same grouping (`dot` is
+//! `(x x' + y y') + z z'`), `sqrt` and division (correctly rounded on every
+//! path), no fused multiply-add (Rust never contracts `a * b + c`). A lane
+//! that takes the other side of a branch computes values that are then
+//! discarded. So a run gives identical outputs on any path and any CPU;
+//! `tests/engine.rs` forces each path and compares the bits, and the golden
+//! hashes are those of the scalar kernel.
+
+use crate::engine::forces::{PairOut, Rk4Hist, SpringMode};
+use crate::engine::neighbor::Pair;
+use glam::DVec3;
+
+/// Which compiled version of the vectorised pair kernel runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum KernelPath {
+    /// The scalar kernel of `engine::forces` (every contact law).
+    Scalar,
+    /// 2 lanes, the baseline instruction set.
+    Portable,
+    /// 4 lanes, AVX2.
+    Avx2,
+    /// 8 lanes, AVX-512F.
+    Avx512,
+}
+
+impl KernelPath {
+    /// Every path.
+    pub const ALL: [KernelPath; 4] = [
+        KernelPath::Avx512,
+        KernelPath::Avx2,
+        KernelPath::Portable,
+        KernelPath::Scalar,
+    ];
+
+    /// The paths chosen by default, in order of preference: those measured
+    /// faster than the scalar kernel on the bench bed (docs/performance.md).
+    /// AVX-512 (8 lanes) and the 2-lane path are not faster today and run
+    /// only when forced.
+    const PREFERRED: [KernelPath; 2] = [KernelPath::Avx2, KernelPath::Scalar];
+
+    /// Whether this CPU can run the path.
+    pub fn available(self) -> bool {
+        match self {
+            KernelPath::Scalar | KernelPath::Portable => true,
+            #[cfg(target_arch = "x86_64")]
+            KernelPath::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
+            #[cfg(target_arch = "x86_64")]
+            KernelPath::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            #[cfg(not(target_arch = "x86_64"))]
+            _ => false,
+        }
+    }
+
+    /// The preferred path this CPU can run; `BEDLOAD_KERNEL=scalar|portable|avx2|avx512`
+    /// forces one (if available).
+    pub fn detect() -> KernelPath {
+        if let Ok(v) = std::env::var("BEDLOAD_KERNEL") {
+            if let Some(p) = KernelPath::ALL.into_iter().find(|p| p.name() == v) {
+                if p.available() {
+                    return p;
+                }
+                tracing::warn!("BEDLOAD_KERNEL={v}: not available on this CPU");
+            } else {
+                tracing::warn!("BEDLOAD_KERNEL={v}: unknown (scalar, portable, avx2, avx512)");
+            }
+        }
+        KernelPath::PREFERRED
+            .into_iter()
+            .find(|p| p.available())
+            .unwrap_or(KernelPath::Scalar)
+    }
+
+    /// Name as in `BEDLOAD_KERNEL`.
+    pub fn name(self) -> &'static str {
+        match self {
+            KernelPath::Scalar => "scalar",
+            KernelPath::Portable => "portable",
+            KernelPath::Avx2 => "avx2",
+            KernelPath::Avx512 => "avx512",
+        }
+    }
+}
+
+/// Parameters of the paper's contact law the kernel needs.
+#[derive(Debug, Clone, Copy)]
+pub struct HmParams {
+    /// Friction coefficient.
+    pub mu: f64,
+    /// Clamp the normal force at zero.
+    pub no_attraction: bool,
+}
+
+/// What the kernel reads of the particles.
+pub(crate) struct Particles<'a> {
+    pub pos: &'a [DVec3],
+    pub vel: &'a [DVec3],
+    pub omega: &'a [DVec3],
+    pub radius: &'a [f64],
+}
+
+/// Outputs of a chunk of pairs.
+pub(crate) struct Chunk<'a> {
+    pub pairs: &'a [Pair],
+    pub springs: &'a mut [DVec3],
+    pub out: &'a mut [PairOut],
+    /// RK4 history (empty for Verlet).
+    pub hist: &'a mut [Rk4Hist],
+}
+
+/// Evaluate a chunk of pairs with the paper's law on `path` (not
+/// [`KernelPath::Scalar`]); returns (touching pairs, largest overlap).
+pub(crate) fn pairs_hertz_mindlin(
+    path: KernelPath,
+    law: HmParams,
+    p: &Particles,
+    c: Chunk,
+    mode: SpringMode,
+) -> (usize, f64) {
+    match path {
+        // SAFETY: the CPU has the instruction set (checked here, so that a
+        // path set by hand on another CPU falls back instead of faulting)
+        #[cfg(target_arch = "x86_64")]
+        KernelPath::Avx512 if path.available() => unsafe { run_avx512(law, p, c, mode) },
+        #[cfg(target_arch = "x86_64")]
+        KernelPath::Avx2 if path.available() => unsafe { run_avx2(law, p, c, mode) },
+        _ => run_lanes::<2>(law, p, c, mode),
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn run_avx512(law: HmParams, p: &Particles, c: Chunk, mode: SpringMode) -> (usize, f64) {
+    run_lanes::<8>(law, p, c, mode)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_avx2(law: HmParams, p: &Particles, c: Chunk, mode: SpringMode) -> (usize, f64) {
+    run_lanes::<4>(law, p, c, mode)
+}
+
+/// Lane arrays of one batch: the inputs gathered from the particles and
+/// the pair list, then the outputs.
+struct Batch<const L: usize> {
+    d: [[f64; L]; 3],
+    vij: [[f64; L]; 3],
+    oi: [[f64; L]; 3],
+    oj: [[f64; L]; 3],
+    ri: [f64; L],
+    rj: [f64; L],
+    kn: [f64; L],
+    kt: [f64; L],
+    en: [f64; L],
+    et: [f64; L],
+    spring: [[f64; L]; 3],
+    prev: [[f64; L]; 3],
+    // outputs
+    touch: [bool; L],
+    delta: [f64; L],
+    force: [[f64; L]; 3],
+    lever: [[f64; L]; 3],
+    s_out: [[f64; L]; 3],
+    vt: [[f64; L]; 3],
+}
+
+impl<const L: usize> Batch<L> {
+    fn new() -> Self {
+        let z = [[0.0; L]; 3];
+        Batch {
+            d: z,
+            vij: z,
+            oi: z,
+            oj: z,
+            ri: [0.0; L],
+            rj: [0.0; L],
+            kn: [0.0; L],
+            kt: [0.0; L],
+            en: [0.0; L],
+            et: [0.0; L],
+            spring: z,
+            prev: z,
+            touch: [false; L],
+            delta: [0.0; L],
+            force: z,
+            lever: z,
+            s_out: z,
+            vt: z,
+        }
+    }
+
+    /// Gather the lanes from the pairs `idx` of `c` (every index checked
+    /// once against the arrays' lengths, so the lane loops run unchecked and
+    /// vectorise, with gather instructions where the CPU has them).
+    #[inline(always)]
+    fn load(&mut self, idx: &[usize; L], c: &Chunk, p: &Particles, rk: bool) {
+        let n = p.pos.len();
+        let ok = p.vel.len() == n && p.omega.len() == n && p.radius.len() == n;
+        let ti: [usize; L] = std::array::from_fn(|l| c.pairs[idx[l]].i as usize);
+        let tj: [usize; L] = std::array::from_fn(|l| c.pairs[idx[l]].j as usize);
+        assert!(ok && ti.iter().chain(&tj).all(|&i| i < n));
+        // SAFETY: every index was checked above to be < n, the length of
+        // each particle array.
+        let at = |a: &[DVec3], i: usize| unsafe { *a.get_unchecked(i) };
+        for l in 0..L {
+            let pr = &c.pairs[idx[l]];
+            let (pi, pj) = (at(p.pos, ti[l]), at(p.pos, tj[l]));
+            self.d[0][l] = pi.x - (pj.x + pr.shift.x);
+            self.d[1][l] = pi.y - (pj.y + pr.shift.y);
+            self.d[2][l] = pi.z - (pj.z + pr.shift.z);
+        }
+        for l in 0..L {
+            let (vi, vj) = (at(p.vel, ti[l]), at(p.vel, tj[l]));
+            self.vij[0][l] = vi.x - vj.x;
+            self.vij[1][l] = vi.y - vj.y;
+            self.vij[2][l] = vi.z - vj.z;
+        }
+        for l in 0..L {
+            let (oi, oj) = (at(p.omega, ti[l]), at(p.omega, tj[l]));
+            self.oi[0][l] = oi.x;
+            self.oi[1][l] = oi.y;
+            self.oi[2][l] = oi.z;
+            self.oj[0][l] = oj.x;
+            self.oj[1][l] = oj.y;
+            self.oj[2][l] = oj.z;
+        }
+        for l in 0..L {
+            // SAFETY: as above
+            self.ri[l] = unsafe { *p.radius.get_unchecked(ti[l]) };
+            self.rj[l] = unsafe { *p.radius.get_unchecked(tj[l]) };
+            let co = &c.pairs[idx[l]].coeffs;
+            self.kn[l] = co.kn;
+            self.kt[l] = co.kt;
+            self.en[l] = co.en;
+            self.et[l] = co.et;
+            let s = c.springs[idx[l]];
+            self.spring[0][l] = s.x;
+            self.spring[1][l] = s.y;
+            self.spring[2][l] = s.z;
+            let q = if rk {
+                c.hist[idx[l]].vt_prev
+            } else {
+                DVec3::ZERO
+            };
+            self.prev[0][l] = q.x;
+            self.prev[1][l] = q.y;
+            self.prev[2][l] = q.z;
+        }
+    }
+
+    /// The contact of every lane: the operations of the scalar kernel, in
+    /// its order, with its branches as selects.
+    #[inline(always)]
+    fn compute(&mut self, law: HmParams, mode: SpringMode) {
+        for l in 0..L {
+            let (dx, dy, dz) = (self.d[0][l], self.d[1][l], self.d[2][l]);
+            let (ri, rj) = (self.ri[l], self.rj[l]);
+            let rs = ri + rj;
+            let r2 = (dx * dx) + (dy * dy) + (dz * dz);
+            self.touch[l] = r2 < rs * rs;
+            let dist = r2.sqrt();
+            let inv = 1.0 / dist;
+            let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
+            let delta = rs - dist;
+            self.delta[l] = delta;
+            let wx = ri * self.oi[0][l] + rj * self.oj[0][l];
+            let wy = ri * self.oi[1][l] + rj * self.oj[1][l];
+            let wz = ri * self.oi[2][l] + rj * self.oj[2][l];
+            let vx = self.vij[0][l] - (wy * nz - ny * wz);
+            let vy = self.vij[1][l] - (wz * nx - nz * wx);
+            let vz = self.vij[2][l] - (wx * ny - nx * wy);
+            let vn = (vx * nx) + (vy * ny) + (vz * nz);
+            let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
+            // the spring as the integrator asks, rotated into the plane
+            let (mut sx, mut sy, mut sz) =
+                (self.spring[0][l], self.spring[1][l], self.spring[2][l]);
+            if let SpringMode::Rk4Stage(hh, _) = mode {
+                sx += hh * self.prev[0][l];
+                sy += hh * self.prev[1][l];
+                sz += hh * self.prev[2][l];
+            }
+            let l2 = (sx * sx) + (sy * sy) + (sz * sz);
+            let sd = (sx * nx) + (sy * ny) + (sz * nz);
+            let (px, py, pz) = (sx - sd * nx, sy - sd * ny, sz - sd * nz);
+            let p2 = (px * px) + (py * py) + (pz * pz);
+            let f = (l2 / p2).sqrt();
+            let keep = l2 == 0.0;
+            let flat = p2 == 0.0;
+            let rot = |s: f64, p: f64| {
+                if keep {
+                    s
+                } else if flat {
+                    0.0
+                } else {
+                    p * f
+                }
+            };
+            let (mut ix, mut iy, mut iz) = (rot(sx, px), rot(sy, py), rot(sz, pz));
+            if let SpringMode::Verlet(dt) = mode {
+                ix += dt * tx;
+                iy += dt * ty;
+                iz += dt * tz;
+            }
+            // the law (laws::contact::HertzMindlin)
+            let sqd = delta.sqrt();
+            let qd = sqd.sqrt();
+            let mut fn_mag = self.kn[l] * delta * sqd - self.en[l] * qd * vn;
+            if law.no_attraction && fn_mag < 0.0 {
+                fn_mag = 0.0;
+            }
+            let kt = self.kt[l] * sqd;
+            let et = self.et[l] * qd;
+            let mut fx = -kt * ix - et * tx;
+            let mut fy = -kt * iy - et * ty;
+            let mut fz = -kt * iz - et * tz;
+            let cap = law.mu * fn_mag.abs();
+            let ft2 = (fx * fx) + (fy * fy) + (fz * fz);
+            let slip = ft2 > cap * cap;
+            let scale = cap / ft2.sqrt();
+            let (cx, cy, cz) = (fx * scale, fy * scale, fz * scale);
+            let (ox, oy, oz) = (
+                -(cx + et * tx) / kt,
+                -(cy + et * ty) / kt,
+                -(cz + et * tz) / kt,
+            );
+            if slip {
+                (fx, fy, fz) = (cx, cy, cz);
+                (ix, iy, iz) = (ox, oy, oz);
+            }
+            self.s_out[0][l] = ix;
+            self.s_out[1][l] = iy;
+            self.s_out[2][l] = iz;
+            self.vt[0][l] = tx;
+            self.vt[1][l] = ty;
+            self.vt[2][l] = tz;
+            self.force[0][l] = fn_mag * nx + fx;
+            self.force[1][l] = fn_mag * ny + fy;
+            self.force[2][l] = fn_mag * nz + fz;
+            self.lever[0][l] = fy * nz - ny * fz;
+            self.lever[1][l] = fz * nx - nz * fx;
+            self.lever[2][l] = fx * ny - nx * fy;
+        }
+    }
+
+    #[inline(always)]
+    fn v(a: &[[f64; L]; 3], l: usize) -> DVec3 {
+        DVec3::new(a[0][l], a[1][l], a[2][l])
+    }
+}
+
+/// Most pairs a chunk may hold.
+pub(crate) const MAX_CHUNK: usize = 1024;
+
+#[inline(always)]
+fn run_lanes<const L: usize>(
+    law: HmParams,
+    p: &Particles,
+    c: Chunk,
+    mode: SpringMode,
+) -> (usize, f64) {
+    let n = c.pairs.len();
+    assert!(n <= MAX_CHUNK);
+    let rk = !matches!(mode, SpringMode::Verlet(_));
+    // pass 1 (scalar): which pairs touch; the others end their contact now
+    let mut hits = [0u16; MAX_CHUNK];
+    let mut nh = 0;
+    for k in 0..n {
+        let pr = &c.pairs[k];
+        let (i, j) = (pr.i as usize, pr.j as usize);
+        let d = p.pos[i] - (p.pos[j] + pr.shift);
+        let rs = p.radius[i] + p.radius[j];
+        if d.length_squared() < rs * rs {
+            hits[nh] = k as u16;
+            nh += 1;
+        } else {
+            let h = if rk { Some(&mut c.hist[k]) } else { None };
+            crate::engine::forces::separated(&mut c.springs[k], h, mode);
+            c.out[k] = PairOut::default();
+        }
+    }
+    // pass 2 (lanes): the touching pairs
+    let mut max_overlap = 0.0f64;
+    let mut b = Batch::<L>::new();
+    let mut start = 0;
+    while start < nh {
+        let m = (nh - start).min(L);
+        // lanes past the end repeat the last pair and are not stored
+        let idx: [usize; L] = std::array::from_fn(|l| hits[start + l.min(m - 1)] as usize);
+        b.load(&idx, &c, p, rk);
+        b.compute(law, mode);
+        for (l, &k) in idx.iter().enumerate().take(m) {
+            max_overlap = max_overlap.max(b.delta[l]);
+            if let SpringMode::Verlet(_) | SpringMode::Rk4First = mode {
+                c.springs[k] = Batch::v(&b.s_out, l);
+            }
+            if rk {
+                let (r, v) = (&mut c.hist[k], Batch::v(&b.vt, l));
+                match mode {
+                    SpringMode::Rk4First => {
+                        r.vt_prev = v;
+                        r.vt_acc = v;
+                    }
+                    SpringMode::Rk4Stage(_, wgt) => {
+                        r.vt_prev = v;
+                        r.vt_acc += wgt * v;
+                    }
+                    SpringMode::Verlet(_) => {}
+                }
+            }
+            c.out[k] = PairOut {
+                f: Batch::v(&b.force, l),
+                c: Batch::v(&b.lever, l),
+            };
+        }
+        start += L;
+    }
+    (nh, max_overlap)
+}
