@@ -46,10 +46,12 @@ impl KernelPath {
     ];
 
     /// The paths chosen by default, in order of preference: those measured
-    /// faster than the scalar kernel on the bench bed (docs/performance.md).
-    /// AVX-512 (8 lanes) and the 2-lane path are not faster today and run
-    /// only when forced.
-    const PREFERRED: [KernelPath; 2] = [KernelPath::Avx2, KernelPath::Scalar];
+    /// faster than the scalar kernel on the bench bed. None is yet
+    /// (docs/performance.md: AVX2 1.01-1.02x, AVX-512 0.94-1.0x, 2 lanes
+    /// 0.81x, within the noise or slower: with positions and velocities
+    /// stored as arrays of 3-vectors the kernel is bound by gathering them,
+    /// not by arithmetic), so the scalar kernel runs unless one is forced.
+    const PREFERRED: [KernelPath; 1] = [KernelPath::Scalar];
 
     /// Whether this CPU can run the path.
     pub fn available(self) -> bool {
