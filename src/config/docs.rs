@@ -1,0 +1,204 @@
+//! One line of documentation per key, used by `bedload config` and checked
+//! by a test to cover every key.
+
+/// One line of documentation per key (dotted path), used for the commented
+/// TOML written by `bedload config` and checked by a test to cover every key.
+pub const KEY_DOCS: &[(&str, &str)] = &[
+    ("version", "config format version (must be 1)"),
+    ("name", "run name; default output directory is runs/<name>"),
+    (
+        "seed",
+        "random seed (sizes, fill positions); same seed + config = same bits",
+    ),
+    ("domain", "periodic box: x streamwise, y cross-stream, z up"),
+    ("domain.lx", "box length along x (periodic), m"),
+    ("domain.ly", "box width along y (periodic), m"),
+    ("domain.wall", "flat frictional bottom wall at z = 0"),
+    ("domain.gravity", "gravity vector, m/s^2"),
+    ("particles", "grain material, sizes and initial state"),
+    (
+        "particles.n",
+        "number of particles to fill (ignored with bed or initial)",
+    ),
+    ("particles.density", "grain density rho_s, kg/m^3"),
+    ("particles.youngs_modulus", "Young's modulus E, Pa"),
+    ("particles.poisson_ratio", "Poisson ratio nu_p, in [0, 0.5)"),
+    (
+        "particles.friction",
+        "Coulomb friction mu (grain-grain and grain-wall); the paper gives none",
+    ),
+    (
+        "particles.bed",
+        "settled bed to start from (particle CSV, e.g. runs/x/bed.csv); \"\" = fill and settle",
+    ),
+    (
+        "particles.initial",
+        "user scene (particle CSV: x,y,z,d,vx,vy,vz,wx,wy,wz,fixed); \"\" = none",
+    ),
+    ("particles.size", "grain size distribution"),
+    ("particles.size.distribution", "\"lognormal\" or \"list\""),
+    (
+        "particles.size.d50",
+        "median diameter d50, m (nominal; used in q*, tau*)",
+    ),
+    (
+        "particles.size.sigma_g",
+        "geometric standard deviation sigma_g, >= 1",
+    ),
+    (
+        "particles.size.weighting",
+        "\"volume\" (sieve curve: d50 by mass) or \"number\"",
+    ),
+    (
+        "particles.size.truncation",
+        "truncate ln d at +- truncation * ln(sigma_g) about the median",
+    ),
+    (
+        "particles.size.diameters",
+        "diameters for distribution = \"list\" (cycled), m",
+    ),
+    (
+        "contact",
+        "Hertz-Mindlin contact with Tsuji damping and Coulomb friction",
+    ),
+    (
+        "contact.damping_alpha",
+        "Tsuji damping alpha; 0.07 gives restitution e ~ 0.9",
+    ),
+    (
+        "contact.no_attraction",
+        "clamp the normal force at zero (no attraction)",
+    ),
+    (
+        "contact.wall",
+        "\"rigid\" wall (E_eff = E/(1-nu^2)) or \"elastic\" (grain material)",
+    ),
+    (
+        "flow",
+        "one-way coupled log-law flow: drag, shielding, buoyancy, added mass",
+    ),
+    ("flow.enabled", "fluid forces on in the flow phase"),
+    ("flow.profile", "\"log-law\" or \"still\" (still water)"),
+    (
+        "flow.tau_star",
+        "Shields number tau* (give tau_star or tau0)",
+    ),
+    (
+        "flow.tau0",
+        "bed shear stress tau0, Pa (give tau_star or tau0)",
+    ),
+    ("flow.density", "fluid density rho_f, kg/m^3"),
+    ("flow.viscosity", "kinematic viscosity nu, m^2/s"),
+    ("flow.kappa", "von Karman constant"),
+    ("flow.ks_d50", "roughness ks / d50; z0 = ks / 30"),
+    (
+        "flow.z1_d50",
+        "zero-velocity plane depth below the bed surface, z1 / d50",
+    ),
+    (
+        "flow.drag",
+        "drag force with c_d = 24/Re + 4/sqrt(Re) + 0.4",
+    ),
+    (
+        "flow.buoyancy",
+        "buoyancy -rho_f V g (all phases: the bed is submerged)",
+    ),
+    (
+        "flow.added_mass",
+        "added mass: (m + c_m rho_f V) du/dt = F (all phases)",
+    ),
+    ("flow.added_mass_coefficient", "added-mass coefficient c_m"),
+    (
+        "flow.shielding",
+        "Schmeeckle-Nelson shielding erf((l_d - h_p)/(5 h_p))",
+    ),
+    (
+        "flow.shielding_range_d50",
+        "upstream search range for the shielding neighbour, d50",
+    ),
+    (
+        "flow.tracker",
+        "bed tracker during flow: \"fluid\" (u_x < u_f, paper) or \"threshold\" (u_x < u_th)",
+    ),
+    ("flow.tracker_interval", "bed-tracker update interval, s"),
+    (
+        "flow.tracker_bins",
+        "number of equal bins along x of the bed tracker",
+    ),
+    ("flow.a_u", "a_u in u_th = a_u (u_tau - u_tauc) (eq. 17)"),
+    ("flow.tau_c_star", "critical Shields number in u_th"),
+    (
+        "time",
+        "time stepping; the flow phase lasts spinup + duration",
+    ),
+    (
+        "time.integrator",
+        "\"rk4\" (paper) or \"verlet\" (velocity Verlet)",
+    ),
+    ("time.dt", "time step, s"),
+    ("time.spinup", "spin-up t_s before the statistics window, s"),
+    ("time.duration", "statistics window T, s"),
+    ("time.output_interval", "interval between output frames, s"),
+    (
+        "time.max_impact_speed",
+        "largest expected impact speed for the dt check, m/s",
+    ),
+    (
+        "time.min_steps_per_contact",
+        "refuse dt if the stiffest contact lasts fewer steps than this (warning below 5)",
+    ),
+    (
+        "settle",
+        "fill (random, non-overlapping), settle under gravity, roughen",
+    ),
+    ("settle.enabled", "run the settle phase"),
+    (
+        "settle.fill_solid_fraction",
+        "solid fraction of the random loose fill",
+    ),
+    (
+        "settle.ke_threshold",
+        "settled when mean kinetic energy per particle < this, J",
+    ),
+    ("settle.min_time", "minimum settle time, s"),
+    (
+        "settle.max_time",
+        "give up (fail) if not settled after this, s",
+    ),
+    (
+        "settle.roughen",
+        "fix the particles touching the wall after settling",
+    ),
+    ("neighbor", "cell list + Verlet list"),
+    (
+        "neighbor.skin_d50",
+        "Verlet skin / d50; rebuild when a particle moved > skin/2",
+    ),
+    ("output", "outputs"),
+    (
+        "output.snapshots",
+        "write snapshots/*.npy every output interval",
+    ),
+    (
+        "output.precision",
+        "snapshot float type: \"f32\" or \"f64\"",
+    ),
+    (
+        "output.checkpoint_interval",
+        "checkpoint every this much simulated time, s (0 = never)",
+    ),
+    ("guard", "blow-up guard"),
+    (
+        "guard.max_overlap_d50",
+        "stop the run if an overlap exceeds this fraction of d50",
+    ),
+];
+
+/// The doc line of a dotted key path ("" when the key has none).
+pub fn doc_of(path: &str) -> &'static str {
+    KEY_DOCS
+        .iter()
+        .find(|(k, _)| *k == path)
+        .map(|(_, d)| *d)
+        .unwrap_or("")
+}

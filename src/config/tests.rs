@@ -1,0 +1,67 @@
+//! Config unit tests: every key documented, presets against Table 2.
+
+use super::docs::doc_of;
+use super::*;
+
+fn collect_paths(prefix: &str, v: &toml::Value, out: &mut Vec<String>) {
+    if let Some(t) = v.as_table() {
+        for (k, v) in t {
+            let p = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            out.push(p.clone());
+            collect_paths(&p, v, out);
+        }
+    }
+}
+
+#[test]
+fn every_key_is_documented_and_round_trips() {
+    let c = Config::default();
+    let v = toml::Value::try_from(&c).unwrap();
+    let mut paths = vec![];
+    collect_paths("", &v, &mut paths);
+    for p in &paths {
+        assert!(!doc_of(p).is_empty(), "key {p} has no doc line in KEY_DOCS");
+    }
+    let text = c.to_commented_toml();
+    let back = Config::from_toml_str(&text, "generated", &[]).unwrap();
+    assert_eq!(back, c);
+}
+
+#[test]
+fn presets_are_valid_and_match_table2() {
+    for (name, _) in PRESETS {
+        let c = Config::preset(name).unwrap();
+        c.validate().unwrap();
+        let text = c.to_commented_toml();
+        assert_eq!(Config::from_toml_str(&text, name, &[]).unwrap(), c);
+    }
+    let c = Config::preset("paper-3b").unwrap();
+    assert_eq!(c.particles.n, 15000);
+    assert_eq!(c.tau_star(), 0.1044);
+    assert_eq!(c.time.integrator, IntegratorKind::Rk4);
+    assert_eq!(
+        (
+            c.time.spinup,
+            c.time.duration,
+            c.time.output_interval,
+            c.time.dt
+        ),
+        (2.5, 20.0, 0.05, 5e-6)
+    );
+}
+
+#[test]
+fn tau0_and_tau_star_agree() {
+    let c = Config::load("paper-3", &["flow.tau_star=0.1".into()]).unwrap();
+    // (2650-1000) * 9.81 * 7.1e-3 * 0.1 = 11.492 Pa
+    assert!((c.tau0() - 11.492_415).abs() < 1e-4);
+    let text = "[flow]\ntau0 = 11.492415\n";
+    let c2 = Config::from_toml_str(text, "t", &[]).unwrap();
+    assert!((c2.tau_star() - 0.1).abs() < 1e-8);
+    // u_tau = sqrt(11.49/1000) = 0.1072 m/s
+    assert!((c2.u_tau() - 0.107_203).abs() < 1e-5);
+}
