@@ -34,6 +34,13 @@ pub struct Progress {
     pub q_star: f64,
     /// Particles moving (u_x > u_th) at the latest output.
     pub moving: usize,
+    /// Settle: `settle.ke_threshold`, J, the end of the phase for
+    /// `ke_per_particle`; `settle.min_time` is `phase_min` (else NaN, 0).
+    pub ke_threshold: f64,
+    pub phase_min: f64,
+    /// Simulated length of the flow phase (t_s + T), s, in every phase: what
+    /// a whole-run estimate needs.
+    pub flow_end: f64,
 }
 
 /// Receives progress; the library never prints. All methods have no-op defaults.
@@ -110,7 +117,10 @@ impl RunSummary {
             "mean q* (t >= t_s) {:.4} +- {:.4} (std over {} frames)\n",
             self.q_star_mean, self.q_star_std, self.frames_in_window
         ));
-        s.push_str(&format!("bed level z_bed    {:.2} mm\n", self.z_bed * 1e3));
+        s.push_str(&format!(
+            "tracker z_bed      {:.2} mm (bed tracker at the end: mean of the bin maxima; the log law's reference, not the analysis' eta)\n",
+            self.z_bed * 1e3
+        ));
         s.push_str(&format!(
             "particles moving   {:.1} on average (u_x > u_th)\n",
             self.moving_mean
@@ -143,21 +153,29 @@ impl RunSummary {
     }
 }
 
-/// Refuse a time step that resolves the stiffest contact in too few steps.
-pub fn check_dt(cfg: &Config, min_diameter: f64) -> Result<f64, InputError> {
+/// Hertz contact time, s, of the stiffest contact of a grain of diameter
+/// `d` at `time.max_impact_speed`: the shorter of a pair of such grains and
+/// one such grain on the wall.
+pub fn contact_time(cfg: &Config, d: f64) -> f64 {
     let mat = Material {
         e: cfg.particles.youngs_modulus,
         nu: cfg.particles.poisson_ratio,
         mu: cfg.particles.friction,
         alpha: cfg.contact.damping_alpha,
     };
-    let r = 0.5 * min_diameter;
+    let r = 0.5 * d;
     let m = cfg.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let v = cfg.time.max_impact_speed;
     let tc_pair = hertz_contact_time(0.5 * r, 0.5 * m, mat.e_eff_pair(), v);
     let (ew, _) = mat.wall_moduli(cfg.contact.wall == WallKind::Rigid);
     let tc_wall = hertz_contact_time(r, m, ew, v);
-    let tc = tc_pair.min(tc_wall);
+    tc_pair.min(tc_wall)
+}
+
+/// Refuse a time step that resolves the stiffest contact in too few steps.
+pub fn check_dt(cfg: &Config, min_diameter: f64) -> Result<f64, InputError> {
+    let v = cfg.time.max_impact_speed;
+    let tc = contact_time(cfg, min_diameter);
     let steps = tc / cfg.time.dt;
     if steps < cfg.time.min_steps_per_contact {
         return Err(InputError::key(
@@ -337,12 +355,8 @@ pub fn run(
     // input leaves nothing half-written.
     let (mut st, bed_source) = initial_state(cfg)?;
     let min_d = st.radius.iter().cloned().fold(f64::INFINITY, f64::min) * 2.0;
-    let steps_per_contact = check_dt(cfg, min_d)?;
-    if steps_per_contact < 5.0 {
-        let msg = format!(
-            "warning: dt = {:.2e} s resolves the stiffest contact (smallest grain, {} m/s) in only {steps_per_contact:.1} steps (< 5); typical contacts take more",
-            cfg.time.dt, cfg.time.max_impact_speed
-        );
+    check_dt(cfg, min_d)?;
+    if let Some(msg) = crate::protocol::preflight::dt_note(cfg, min_d) {
         tracing::info!("{msg}");
         obs.note(&msg);
     }
@@ -863,6 +877,9 @@ fn run_phases(
                     ke_per_particle: ke_pp,
                     q_star: f64::NAN,
                     moving: 0,
+                    ke_threshold: cfg.settle.ke_threshold,
+                    phase_min: cfg.settle.min_time,
+                    flow_end: cfg.time.spinup + cfg.time.duration,
                 });
                 if st.phase_step >= min_steps && ke_pp < cfg.settle.ke_threshold {
                     settled = true;
@@ -1038,6 +1055,9 @@ fn run_phases(
                 ke_per_particle: f64::NAN,
                 q_star: last_q,
                 moving: last_moving,
+                ke_threshold: f64::NAN,
+                phase_min: 0.0,
+                flow_end: t_end,
             });
             if ses.stop_requested() && !stop_noted {
                 stop_noted = true;
