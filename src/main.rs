@@ -2,18 +2,17 @@
 
 use anyhow::Result;
 use bedload::config::{Config, PRESETS};
-use bedload::engine::state::Phase;
 use bedload::error::{InputError, RunError};
-use bedload::protocol::run::{self, Observer, Progress, RunOptions};
+use bedload::protocol::preflight;
+use bedload::protocol::run::{self, RunOptions};
 use clap::{Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use std::time::Instant;
 
 mod cli;
-use cli::{bench, commands};
+use cli::progress::Reporter;
+use cli::{bench, commands, estimate, progress, summary};
 
 #[derive(Parser)]
 #[command(
@@ -45,9 +44,13 @@ enum Cmd {
         /// Overwrite an existing run directory.
         #[arg(long)]
         force: bool,
-        /// No progress bar.
+        /// No progress bar or progress lines.
         #[arg(long, short)]
         quiet: bool,
+        /// When stderr is not a terminal: a progress line every SECONDS of
+        /// wall time [default: $BEDLOAD_PROGRESS_EVERY, else 30]
+        #[arg(long, value_name = "SECONDS")]
+        progress_every: Option<f64>,
     },
     /// Continue an interrupted or crashed run from its latest checkpoint.
     Resume {
@@ -56,13 +59,23 @@ enum Cmd {
         /// Worker threads (default: all cores). Results do not depend on it.
         #[arg(long)]
         threads: Option<usize>,
-        /// No progress bar.
+        /// No progress bar or progress lines.
         #[arg(long, short)]
         quiet: bool,
+        /// When stderr is not a terminal: a progress line every SECONDS of
+        /// wall time [default: $BEDLOAD_PROGRESS_EVERY, else 30]
+        #[arg(long, value_name = "SECONDS")]
+        progress_every: Option<f64>,
     },
-    /// List the built-in presets.
-    Presets,
-    /// Print a preset (or config file) as a complete, commented TOML file.
+    /// List the built-in presets, with the expected wall time of each on this machine.
+    Presets {
+        /// Threads the estimate assumes [default: 1]
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+    /// Resolve and check a preset (or config file), then print it as a
+    /// complete, commented TOML file. Makes every check a run makes before
+    /// it starts (exit 2 on bad input).
     Config {
         /// Preset name or config path.
         #[arg(default_value = "demo")]
@@ -82,72 +95,6 @@ enum Cmd {
         #[command(subcommand)]
         what: commands::ExportCmd,
     },
-}
-
-struct Bar {
-    bar: Option<ProgressBar>,
-    quiet: bool,
-    start: Instant,
-    phase_start_step: u64,
-}
-
-impl Bar {
-    fn new(quiet: bool) -> Self {
-        Bar {
-            bar: None,
-            quiet,
-            start: Instant::now(),
-            phase_start_step: 0,
-        }
-    }
-}
-
-impl Observer for Bar {
-    fn phase_started(&mut self, phase: Phase, expected: f64) {
-        if let Some(b) = self.bar.take() {
-            b.finish();
-        }
-        self.start = Instant::now();
-        self.phase_start_step = u64::MAX;
-        if self.quiet {
-            return;
-        }
-        let b = ProgressBar::new((expected * 1000.0).round() as u64);
-        b.set_style(
-            ProgressStyle::with_template(
-                "{prefix:>7} [{bar:30.cyan/blue}] {pos}/{len} ms simulated | {msg} | elapsed {elapsed_precise} ETA {eta_precise}",
-            )
-            .expect("template")
-            .progress_chars("=> "),
-        );
-        b.set_prefix(phase.name());
-        self.bar = Some(b);
-    }
-    fn progress(&mut self, p: &Progress) {
-        if self.phase_start_step == u64::MAX {
-            self.phase_start_step = p.step;
-            self.start = Instant::now();
-        }
-        let Some(b) = &self.bar else { return };
-        let el = self.start.elapsed().as_secs_f64().max(1e-9);
-        let sps = (p.step - self.phase_start_step) as f64 / el;
-        b.set_position((p.phase_time * 1000.0).round() as u64);
-        let msg = match p.phase {
-            Phase::Settle => format!("{sps:.0} steps/s | KE/particle {:.2e} J", p.ke_per_particle),
-            _ => format!(
-                "{sps:.0} steps/s | q* {:.4} | moving {}",
-                p.q_star, p.moving
-            ),
-        };
-        b.set_message(msg);
-    }
-    fn note(&mut self, msg: &str) {
-        match &self.bar {
-            Some(b) => b.println(format!("  {msg}")),
-            None if !self.quiet => eprintln!("  {msg}"),
-            None => {}
-        }
-    }
 }
 
 fn exit_code(e: &anyhow::Error) -> i32 {
@@ -195,6 +142,7 @@ fn main() {
         threads: None,
         force: false,
         quiet: false,
+        progress_every: None,
     }) {
         Cmd::Run {
             preset_or_config,
@@ -203,25 +151,20 @@ fn main() {
             threads,
             force,
             quiet,
-        } => cmd_run(&preset_or_config, out, &set, threads, force, quiet),
+            progress_every,
+        } => reporter(quiet, progress_every)
+            .and_then(|rep| cmd_run(&preset_or_config, out, &set, threads, force, quiet, rep)),
         Cmd::Resume {
             dir,
             threads,
             quiet,
-        } => cmd_resume(&dir, threads, quiet),
-        Cmd::Presets => {
-            println!("{:<10} description", "preset");
-            for (n, d) in PRESETS {
-                println!("{n:<10} {d}");
-            }
-            Ok(())
-        }
+            progress_every,
+        } => reporter(quiet, progress_every).and_then(|rep| cmd_resume(&dir, threads, quiet, rep)),
+        Cmd::Presets { threads } => cmd_presets(threads),
         Cmd::Config {
             preset_or_config,
             set,
-        } => Config::load(&preset_or_config, &set)
-            .map(|c| print!("{}", c.to_commented_toml()))
-            .map_err(Into::into),
+        } => cmd_config(&preset_or_config, &set),
         Cmd::Bench(args) => bench::run(args),
         Cmd::Analyze(args) => commands::analyze(args),
         Cmd::Sweep(args) => commands::sweep(args),
@@ -245,8 +188,10 @@ fn cmd_run(
     threads: Option<usize>,
     force: bool,
     quiet: bool,
+    mut rep: Reporter,
 ) -> Result<()> {
     let cfg = Config::load(preset_or_config, set)?;
+    preflight::check(&cfg)?;
     let threads = setup_threads(threads)?;
     let dir = out.unwrap_or_else(|| PathBuf::from("runs").join(&cfg.name));
     let opts = RunOptions {
@@ -257,7 +202,7 @@ fn cmd_run(
         scale_note: cfg.window_note(preset_or_config),
     };
     if !quiet {
-        eprintln!(
+        progress::eline(&format!(
             "bedload {}: {} ({} particles, tau* = {:.4}, {}, dt = {:.1e} s, t_s = {} s, T = {} s) -> {} on {} threads",
             env!("CARGO_PKG_VERSION"),
             cfg.name,
@@ -269,16 +214,13 @@ fn cmd_run(
             cfg.time.duration,
             dir.display(),
             threads
-        );
+        ));
     }
-    let mut bar = Bar::new(quiet);
-    let res = run::run(&cfg, &dir, &opts, &mut bar);
-    if let Some(b) = bar.bar.take() {
-        b.finish();
-    }
+    let res = run::run(&cfg, &dir, &opts, &mut rep);
+    rep.finish(outcome(&res));
     hint_resume(&res, &dir);
-    let summary = res?;
-    println!("\n{}", summary.to_text());
+    let s = res?;
+    println!("\n{}", summary::with_eta(&s.to_text(), &dir));
     Ok(())
 }
 
@@ -294,15 +236,21 @@ fn stop_flag(quiet: bool) -> Arc<AtomicBool> {
             std::process::exit(130);
         }
         if !quiet {
-            eprintln!(
-                "\ninterrupt: writing a checkpoint at the next output frame, then stopping (interrupt again to exit at once)"
+            eprintln!();
+            progress::eline(
+                "interrupt: writing a checkpoint at the next output frame, then stopping (interrupt again to exit at once)",
             );
         }
     });
     stop
 }
 
-fn cmd_resume(dir: &std::path::Path, threads: Option<usize>, quiet: bool) -> Result<()> {
+fn cmd_resume(
+    dir: &std::path::Path,
+    threads: Option<usize>,
+    quiet: bool,
+    mut rep: Reporter,
+) -> Result<()> {
     let threads = setup_threads(threads)?;
     let opts = RunOptions {
         force: false,
@@ -312,39 +260,81 @@ fn cmd_resume(dir: &std::path::Path, threads: Option<usize>, quiet: bool) -> Res
         scale_note: None,
     };
     if !quiet {
-        eprintln!(
+        progress::eline(&format!(
             "bedload {}: resuming {} on {} threads",
             env!("CARGO_PKG_VERSION"),
             dir.display(),
             threads
-        );
+        ));
     }
-    let mut bar = Bar::new(quiet);
-    let res = run::resume(dir, &opts, &mut bar);
-    if let Some(b) = bar.bar.take() {
-        b.finish();
-    }
+    let res = run::resume(dir, &opts, &mut rep);
+    rep.finish(outcome(&res));
     hint_resume(&res, dir);
-    let summary = res?;
-    if summary.already_finished {
+    let s = res?;
+    let text = summary::with_eta(&s.to_text(), dir);
+    if s.already_finished {
         println!(
-            "run {} is already finished; nothing to do\n\n{}",
-            dir.display(),
-            summary.to_text()
+            "run {} is already finished; nothing to do\n\n{text}",
+            dir.display()
         );
     } else {
-        println!("\n{}", summary.to_text());
+        println!("\n{text}");
     }
+    Ok(())
+}
+
+/// The progress observer for `--quiet` and `--progress-every`.
+fn reporter(quiet: bool, every: Option<f64>) -> Result<Reporter> {
+    let every = progress::interval(every).map_err(InputError::Other)?;
+    Ok(Reporter::new(quiet, every))
+}
+
+/// How the progress display ends: `None` for a finished run.
+fn outcome<T>(res: &std::result::Result<T, RunError>) -> Option<&'static str> {
+    match res {
+        Ok(_) => None,
+        Err(RunError::Interrupted) => Some("interrupted (not finished)"),
+        Err(_) => Some("failed"),
+    }
+}
+
+/// `bedload presets`: each preset with its expected wall time here.
+fn cmd_presets(threads: usize) -> Result<()> {
+    if threads == 0 {
+        return Err(InputError::Other("--threads must be >= 1".into()).into());
+    }
+    let rate = estimate::calibrate(threads);
+    println!("{:<10} {:>10}  description", "preset", "wall time");
+    for (n, d) in PRESETS {
+        let c = Config::preset(n)?;
+        let t = estimate::run_seconds(&c, c.particles.n, &rate);
+        println!("{n:<10} {:>10}  {d}", estimate::approx(t));
+    }
+    println!(
+        "\nwall time: an estimate for this machine ({}); steps x N / rate, with 0.45 s of settling",
+        rate.source
+    );
+    Ok(())
+}
+
+/// `bedload config`: resolve, make every pre-run check, print.
+fn cmd_config(preset_or_config: &str, set: &[String]) -> Result<()> {
+    let cfg = Config::load(preset_or_config, set)?;
+    let pre = preflight::check(&cfg)?;
+    if let Some(note) = pre.dt_note(&cfg) {
+        eprintln!("{note}");
+    }
+    print!("{}", cfg.to_commented_toml());
     Ok(())
 }
 
 /// After an interrupt or an I/O failure, say how to continue.
 fn hint_resume<T>(res: &std::result::Result<T, RunError>, dir: &std::path::Path) {
     match res {
-        Err(RunError::Interrupted) => eprintln!(
+        Err(RunError::Interrupted) => progress::eline(&format!(
             "stopped: checkpoint written; continue with `bedload resume {}`",
             dir.display()
-        ),
+        )),
         Err(RunError::Io { .. }) if dir.join(bedload::io::checkpoint::FILE).exists() => eprintln!(
             "the last checkpoint in {} is intact: fix the problem, then `bedload resume {}`",
             dir.display(),

@@ -373,8 +373,9 @@ fn toml_str(p: &Path) -> String {
 }
 
 fn fmt_f(x: f64) -> String {
-    // `{:?}` always gives a TOML float (`2.0`, `0.25`, `1e-7`).
-    format!("{x:?}")
+    // always a TOML float (`2.0`, `0.25`, `1e-7`), without float noise
+    // (20 x 0.3 gives 6.0, not 6.000000000000001)
+    bedload::config::toml_float(x)
 }
 
 /// A stored config equal to `cfg` up to its name and bed/scene paths?
@@ -556,6 +557,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         )));
     }
     let tasks = plan_tasks(&a, &spec, &spec_dir, &sweep_dir, scale)?;
+    // every check a run makes before it starts, now rather than hours in
+    for t in tasks.iter().filter(|t| !t.finished) {
+        bedload::protocol::preflight::check_planned(&t.cfg, t.bed_from.is_some())
+            .map_err(|e| input(format!("sweep run `{}`: {e}", t.label)))?;
+    }
     let n = tasks.len();
     let to_run = tasks.iter().filter(|t| !t.finished).count();
     let total_threads = a.threads.unwrap_or_else(|| {
@@ -609,6 +615,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         );
     }
     if a.dry_run {
+        super::estimate::print_sweep_plan(
+            tasks.iter().map(|t| (t.label.as_str(), &t.cfg, t.finished)),
+            jobs,
+            per_run,
+        );
         return Ok(());
     }
     std::fs::create_dir_all(&sweep_dir)

@@ -147,7 +147,7 @@ pub fn export_vtk_with(
         );
         let name = format!("frame_{k:05}.vtp");
         let path = out_dir.join(&name);
-        std::fs::write(&path, s).with_context(|| format!("cannot write {}", path.display()))?;
+        write_whole(&path, s.as_bytes())?;
         let _ = writeln!(
             pvd,
             "    <DataSet timestep=\"{}\" group=\"\" part=\"0\" file=\"{name}\"/>",
@@ -157,11 +157,20 @@ pub fn export_vtk_with(
     }
     pvd.push_str("  </Collection>\n</VTKFile>\n");
     let pvd_path = out_dir.join("run.pvd");
-    std::fs::write(&pvd_path, pvd)
-        .with_context(|| format!("cannot write {}", pvd_path.display()))?;
+    write_whole(&pvd_path, pvd.as_bytes())?;
     Ok(VtkExport {
         pvd: pvd_path,
         frames,
         u_th,
+    })
+}
+
+/// Write a file whole or not at all (temp file + rename; the temp file is
+/// removed on failure, e.g. a full disk), naming the path in the error.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    crate::io::output::atomic_write(path, bytes).map_err(|e| {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        let _ = std::fs::remove_file(path.with_extension(format!("{ext}.tmp")));
+        anyhow::Error::new(e).context(format!("cannot write {}", path.display()))
     })
 }
