@@ -50,3 +50,19 @@ pub fn state(pos: &[DVec3], vel: &[DVec3], d: &[f64]) -> State {
 pub fn mass(d: f64) -> f64 {
     2650.0 * std::f64::consts::PI / 6.0 * d * d * d
 }
+
+/// Run the `bedload` binary in `cwd` (without `BEDLOAD_PROGRESS_EVERY`
+/// from the environment): exit code, stdout, stderr.
+pub fn bedload_in(bin: &str, args: &[&str], cwd: &std::path::Path) -> (i32, String, String) {
+    let out = std::process::Command::new(bin)
+        .args(args)
+        .current_dir(cwd)
+        .env_remove("BEDLOAD_PROGRESS_EVERY")
+        .output()
+        .expect("runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into(),
+        String::from_utf8_lossy(&out.stderr).into(),
+    )
+}
