@@ -34,9 +34,10 @@ pub struct Progress {
     pub q_star: f64,
     /// Particles moving (u_x > u_th) at the latest output.
     pub moving: usize,
-    /// Settle: `settle.ke_threshold`, J, the end of the phase for
-    /// `ke_per_particle`; `settle.min_time` is `phase_min` (else NaN, 0).
+    /// Settle: `settle.ke_threshold`, J: the phase ends when
+    /// `ke_per_particle` falls below it (else NaN).
     pub ke_threshold: f64,
+    /// Earliest end of this phase, s (settle: `settle.min_time`; else 0).
     pub phase_min: f64,
     /// Simulated length of the flow phase (t_s + T), s, in every phase: what
     /// a whole-run estimate needs.
