@@ -431,6 +431,35 @@ mod tests {
         assert_eq!(settle_end(&slow, &p), Some(5.0));
     }
 
+    /// Mean kinetic energy per particle (J) of the `demo` preset's settling
+    /// (seed 1, Verlet), every 0.01 s from 0.01 s to 0.45 s, where it first
+    /// falls below 1e-9 J (`bedload run demo`, 2026-12-15).
+    const DEMO_KE: [f64; 45] = [
+        5.49e-7, 2.13e-6, 4.49e-6, 7.26e-6, 9.89e-6, 1.18e-5, 1.21e-5, 1.04e-5, 6.19e-6, 2.90e-6,
+        1.66e-6, 1.10e-6, 7.43e-7, 5.09e-7, 3.61e-7, 2.63e-7, 1.82e-7, 1.36e-7, 1.00e-7, 7.48e-8,
+        5.69e-8, 4.20e-8, 3.77e-8, 3.15e-8, 2.31e-8, 1.65e-8, 1.32e-8, 1.25e-8, 9.94e-9, 8.84e-9,
+        8.15e-9, 7.15e-9, 6.99e-9, 6.30e-9, 4.14e-9, 3.20e-9, 2.92e-9, 1.80e-9, 1.76e-9, 1.97e-9,
+        1.28e-9, 1.28e-9, 1.78e-9, 1.73e-9, 9.87e-10,
+    ];
+
+    #[test]
+    fn the_demo_settling_time_left_is_right_within_20_percent() {
+        let mut s = vec![];
+        for (i, &ke) in DEMO_KE.iter().enumerate() {
+            let t = 0.01 * (i + 1) as f64;
+            s.push((t, ke.ln()));
+            let end = settle_end(&s, &progress(t, ke));
+            // peak at 0.07 s: no estimate before five samples follow it
+            assert_eq!(end.is_some(), i >= 11, "t = {t}: {end:?}");
+            // from 0.13 s (a minute into the phase on two cores) the time
+            // left is within 20% until the last few hundredths
+            if (0.125..0.40).contains(&t) {
+                let err = (end.unwrap() - t) / (0.45 - t) - 1.0;
+                assert!(err.abs() < 0.2, "t = {t}: end {end:?}, {err:+.2}");
+            }
+        }
+    }
+
     #[test]
     fn durations_read_well() {
         assert_eq!(hms(12.4), "12s");
