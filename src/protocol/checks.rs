@@ -8,16 +8,24 @@ use crate::engine::stepper::{material, Stepper};
 use crate::error::{InputError, RunError};
 use crate::laws::contact::hertz_contact_time;
 
-/// Refuse a time step that resolves the stiffest contact in too few steps.
-pub fn check_dt(cfg: &Config, min_diameter: f64) -> Result<f64, InputError> {
+/// Hertz contact time, s, of the stiffest contact of a grain of diameter
+/// `d` at `time.max_impact_speed`: the shorter of a pair of such grains and
+/// one such grain on the wall.
+pub fn contact_time(cfg: &Config, d: f64) -> f64 {
     let mat = material(cfg);
-    let r = 0.5 * min_diameter;
+    let r = 0.5 * d;
     let m = cfg.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let v = cfg.time.max_impact_speed;
     let tc_pair = hertz_contact_time(0.5 * r, 0.5 * m, mat.e_eff_pair(), v);
     let (ew, _) = mat.wall_moduli(cfg.contact.wall == WallKind::Rigid);
     let tc_wall = hertz_contact_time(r, m, ew, v);
-    let tc = tc_pair.min(tc_wall);
+    tc_pair.min(tc_wall)
+}
+
+/// Refuse a time step that resolves the stiffest contact in too few steps.
+pub fn check_dt(cfg: &Config, min_diameter: f64) -> Result<f64, InputError> {
+    let v = cfg.time.max_impact_speed;
+    let tc = contact_time(cfg, min_diameter);
     let steps = tc / cfg.time.dt;
     if steps < cfg.time.min_steps_per_contact {
         return Err(InputError::key(

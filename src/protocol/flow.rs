@@ -183,6 +183,9 @@ pub(crate) fn flow(
                 ke_per_particle: f64::NAN,
                 q_star: last_q,
                 moving: last_moving,
+                ke_threshold: f64::NAN,
+                phase_min: 0.0,
+                flow_end: t_end,
             });
             if ses.stop_requested() && !stop_noted {
                 stop_noted = true;

@@ -18,6 +18,14 @@ pub struct Progress {
     pub q_star: f64,
     /// Particles moving (u_x > u_th) at the latest output.
     pub moving: usize,
+    /// Settle: `settle.ke_threshold`, J: the phase ends when
+    /// `ke_per_particle` falls below it (else NaN).
+    pub ke_threshold: f64,
+    /// Earliest end of this phase, s (settle: `settle.min_time`; else 0).
+    pub phase_min: f64,
+    /// Simulated length of the flow phase (t_s + T), s, in every phase: what
+    /// a whole-run estimate needs.
+    pub flow_end: f64,
 }
 
 /// Receives progress; the library never prints. All methods have no-op defaults.

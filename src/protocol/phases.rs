@@ -173,6 +173,9 @@ fn settle(
             ke_per_particle: ke_pp,
             q_star: f64::NAN,
             moving: 0,
+            ke_threshold: cfg.settle.ke_threshold,
+            phase_min: cfg.settle.min_time,
+            flow_end: cfg.time.spinup + cfg.time.duration,
         });
         if st.phase_step >= min_steps && ke_pp < cfg.settle.ke_threshold {
             st.settle_time = Some(t);

@@ -108,12 +108,8 @@ pub fn run(
     // input leaves nothing half-written.
     let (mut st, bed_source) = initial_state(cfg)?;
     let min_d = st.radius.iter().cloned().fold(f64::INFINITY, f64::min) * 2.0;
-    let steps_per_contact = check_dt(cfg, min_d)?;
-    if steps_per_contact < 5.0 {
-        let msg = format!(
-            "warning: dt = {:.2e} s resolves the stiffest contact (smallest grain, {} m/s) in only {steps_per_contact:.1} steps (< 5); typical contacts take more",
-            cfg.time.dt, cfg.time.max_impact_speed
-        );
+    check_dt(cfg, min_d)?;
+    if let Some(msg) = crate::protocol::preflight::dt_note(cfg, min_d) {
         tracing::info!("{msg}");
         obs.note(&msg);
     }

@@ -55,7 +55,10 @@ impl RunSummary {
             "mean q* (t >= t_s) {:.4} +- {:.4} (std over {} frames)\n",
             self.q_star_mean, self.q_star_std, self.frames_in_window
         ));
-        s.push_str(&format!("bed level z_bed    {:.2} mm\n", self.z_bed * 1e3));
+        s.push_str(&format!(
+            "tracker z_bed      {:.2} mm (bed tracker at the end: mean of the bin maxima; the log law's reference, not the analysis' eta)\n",
+            self.z_bed * 1e3
+        ));
         s.push_str(&format!(
             "particles moving   {:.1} on average (u_x > u_th)\n",
             self.moving_mean
