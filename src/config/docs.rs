@@ -122,7 +122,11 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "flow.tracker",
-        "bed tracker during flow: \"fluid\" (u_x < u_f, paper) or \"threshold\" (u_x < u_th)",
+        "bed tracker during flow: \"fluid\" (u_x < u_f, paper), \"speed\" (|u| < u_f) or \"threshold\" (u_x < u_th)",
+    ),
+    (
+        "flow.tracker_height",
+        "height of a tracker bin's highest bed particle: \"top\" (z + r, default) or \"centre\" (z)",
     ),
     ("flow.tracker_interval", "bed-tracker update interval, s"),
     (

@@ -138,6 +138,19 @@ pub enum TrackerCriterion {
     Fluid,
     /// The stricter one: u_x < u_th (eq. 17).
     Threshold,
+    /// Slower than the local fluid in speed: |u| < u_f(z_c) (a reading of
+    /// the paper's "velocity less than the fluid velocity").
+    Speed,
+}
+
+/// Which height of the highest bed particle of a tracker bin counts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum TrackerHeight {
+    /// Its top, z + r (the default: the bed surface).
+    Top,
+    /// Its centre, z.
+    Centre,
 }
 
 /// Fluid forcing (one-way coupled log-law flow).
@@ -178,6 +191,8 @@ pub struct Flow {
     pub shielding_range_d50: f64,
     /// Bed-tracker criterion during flow: `fluid` (paper) or `threshold`.
     pub tracker: TrackerCriterion,
+    /// Height of a bin's highest bed particle that the tracker takes.
+    pub tracker_height: TrackerHeight,
     /// Interval between bed-tracker updates, s.
     pub tracker_interval: f64,
     /// Number of equal bins along x for the bed tracker.
@@ -381,6 +396,7 @@ impl Default for Flow {
             shielding: true,
             shielding_range_d50: 3.0,
             tracker: TrackerCriterion::Fluid,
+            tracker_height: TrackerHeight::Top,
             tracker_interval: 1e-3,
             tracker_bins: 5,
             a_u: 5.0,

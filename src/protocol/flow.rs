@@ -66,8 +66,13 @@ fn track_bed(cfg: &Config, st: &mut State, stepper: &mut Stepper, u_th: f64) {
     let fl = &stepper.forcing.flow;
     let (pos, vel, fixed) = (&st.pos, &st.vel, &st.fixed);
     let crit = cfg.flow.tracker;
+    let (bins, lx, height) = (
+        cfg.flow.tracker_bins,
+        cfg.domain.lx,
+        cfg.flow.tracker_height,
+    );
     st.tracker
-        .update(cfg.flow.tracker_bins, cfg.domain.lx, pos, &st.radius, |i| {
+        .update_at(bins, lx, pos, &st.radius, height, |i| {
             tracker_counts(crit, fl, u_th, z_zero, pos[i], vel[i], fixed[i])
         });
     set_zero_plane(cfg, st);
@@ -128,11 +133,12 @@ pub(crate) fn flow(
         StepStats::default()
     } else {
         // tracker initialised from all particles
-        st.tracker.update(
+        st.tracker.update_at(
             cfg.flow.tracker_bins,
             cfg.domain.lx,
             &st.pos,
             &st.radius,
+            cfg.flow.tracker_height,
             |_| true,
         );
         set_zero_plane(cfg, st);
