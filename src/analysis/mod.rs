@@ -3,7 +3,8 @@
 //! - [`stats`]: pure statistics on slices (moments, density histograms,
 //!   Gaussian and Laplace fits, goodness of fit, eq. 15 and eq. 18 fits,
 //!   Brownlie).
-//! - [`run`]: reading a run directory ([`RunData`], [`Manifest`]).
+//! - reading a run directory: [`RunData`], [`Manifest`] (in
+//!   [`crate::io::rundir`], re-exported here).
 //! - [`single`]: per-run analysis ([`analyze_run`], [`AnalysisParams`],
 //!   [`Summary`]) with the CSVs and Figs. 3a, 5, 6, 8.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
@@ -19,12 +20,11 @@ pub mod aggregate;
 pub mod paper;
 mod plot;
 mod png;
-pub mod run;
 pub mod single;
 pub mod stats;
 
+pub use crate::io::rundir::{is_run_finished, run_status, Manifest, RunData};
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
-pub use run::{is_run_finished, run_status, Manifest, RunData};
 pub use single::{analyze_data, analyze_data_to, analyze_run, AnalysisParams, HeightRef, Summary};
 
 #[cfg(test)]

@@ -97,10 +97,9 @@ pub const WONG_2007_ROUGHNESS: RoughnessRelation = RoughnessRelation {
     tau_c: 0.0549,
 };
 
-/// Default a_u of eq. 17.
-pub const A_U: f64 = 5.0;
-/// Default tau_c* for u_th (eq. 17) and eq. 18.
-pub const TAU_C_STAR: f64 = 0.051;
+/// Default a_u of eq. 17 and tau_c* for u_th (eq. 17) and eq. 18
+/// (dimensionless; defined once, in `laws::transport`).
+pub use crate::laws::transport::{A_U, TAU_C_STAR};
 /// Brownlie's reference Shields number for the standard grains (SPEC 6).
 pub const BROWNLIE_STANDARD: f64 = 0.0529;
 

@@ -10,8 +10,8 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::plot::{colors, curve, Figure, Kind, Legend, Panel, Series};
-use super::run::RunData;
 use super::stats::{self, GaussianFit, Histogram, LaplaceFit, MeanStd};
+use crate::io::rundir::{RunData, Status};
 
 /// Which point of a particle gives its entrainment height.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -356,21 +356,7 @@ fn label_of(dir: &str) -> &str {
 // Building blocks (public for tests and other tools)
 // ---------------------------------------------------------------------------
 
-/// Reference shear velocity u_tauc = sqrt(tau_c* (rho_s - rho_f) g d50 /
-/// rho_f) (m/s) and threshold velocity u_th = a_u (u_tau - u_tauc) (m/s),
-/// eq. 17.
-pub fn threshold_velocity(
-    u_tau: f64,
-    tau_c_star: f64,
-    rho_s: f64,
-    rho_f: f64,
-    g: f64,
-    d50: f64,
-    a_u: f64,
-) -> (f64, f64) {
-    let u_tauc = (tau_c_star * (rho_s - rho_f) * g * d50 / rho_f).sqrt();
-    (u_tauc, a_u * (u_tau - u_tauc))
-}
+pub use crate::laws::transport::threshold_velocity;
 
 /// Transport rate per frame: q = sum_p V_p u_x,p / (Lx Ly) (m^2/s, eq. 12)
 /// over all particles (fixed ones included; their velocity is zero) and
@@ -686,7 +672,7 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
     if !(params.column_size_d50 > 0.0) || !(params.entrain_dt > 0.0) {
         bail!("analysis: `column_size_d50` and `entrain_dt` must be positive");
     }
-    if m.status != "finished" {
+    if m.status != Status::Finished {
         warnings.push(format!(
             "run status is `{}`, not `finished`: statistics cover the frames written so far",
             m.status
@@ -919,7 +905,7 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
     let mut summary = Summary {
         schema: 1,
         run_dir: run.dir.display().to_string(),
-        status: m.status.clone(),
+        status: m.status.as_str().to_string(),
         scale_note: m.scale_note.clone(),
         params: ResolvedParams {
             t_start,

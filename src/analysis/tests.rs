@@ -6,13 +6,13 @@ use std::path::Path;
 
 use approx::assert_abs_diff_eq;
 
-use super::run::{Manifest, RunData};
 use super::single::{
     bed_surface, entrainment_events, lag_frames, threshold_velocity, transport_series,
     window_frames, HeightRef,
 };
 use super::*;
 use crate::io::npy::{self, Dtype, NpyAppender};
+use crate::io::rundir::{Manifest, RunData};
 use crate::io::vtk::{export_vtk, export_vtk_with};
 
 const D50: f64 = 0.0071;
@@ -21,24 +21,23 @@ const LY: f64 = 0.085;
 
 fn manifest(n: usize, tau_star: f64, spinup: f64, duration: f64, dt: f64) -> Manifest {
     let tau0 = tau_star * 1650.0 * 9.81 * D50;
-    Manifest {
-        n_particles: n,
-        d50_nominal: D50,
-        lx: LX,
-        ly: LY,
-        rho_s: 2650.0,
-        rho_f: 1000.0,
-        g: 9.81,
-        tau_star,
-        tau0,
-        u_tau: (tau0 / 1000.0).sqrt(),
-        spinup,
-        duration,
-        output_interval: dt,
-        status: "finished".into(),
-        nu: 1e-6,
-        scale_note: None,
-    }
+    let j = serde_json::json!({
+        "n_particles": n,
+        "d50_nominal": D50,
+        "lx": LX,
+        "ly": LY,
+        "rho_s": 2650.0,
+        "rho_f": 1000.0,
+        "g": 9.81,
+        "tau_star": tau_star,
+        "tau0": tau0,
+        "u_tau": (tau0 / 1000.0).sqrt(),
+        "spinup": spinup,
+        "duration": duration,
+        "output_interval": dt,
+        "status": "finished",
+    });
+    Manifest::from_json(&j.to_string(), "test manifest").unwrap()
 }
 
 /// u_th by hand for tau* = 0.1044, d50 = 7.1 mm (SPEC defaults):
@@ -478,7 +477,7 @@ fn end_to_end_synthetic_run() {
     let v2 = export_vtk_with(
         &dir,
         &tmp.path().join("vtk2"),
-        &AnalysisParams::default(),
+        &crate::io::vtk::MovingThreshold::default(),
         7,
     )
     .unwrap();

@@ -229,10 +229,9 @@ pub fn export(cmd: ExportCmd) -> Result<()> {
                 )));
             }
             let out = a.out.unwrap_or_else(|| a.run_dir.join("vtk"));
-            let params = AnalysisParams {
+            let params = vtk::MovingThreshold {
                 a_u: a.a_u,
                 tau_c_star: a.tau_c_star,
-                ..AnalysisParams::default()
             };
             let every = usize::try_from(a.every).unwrap_or(usize::MAX);
             let e = vtk::export_vtk_with(&a.run_dir, &out, &params, every)

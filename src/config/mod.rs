@@ -814,8 +814,16 @@ impl Config {
 
     /// Threshold velocity u_th = a_u (u_tau - u_tauc) (eq. 17), m/s.
     pub fn u_threshold(&self) -> f64 {
-        let u_tauc = (self.flow.tau_c_star * self.shields_scale() / self.flow.density).sqrt();
-        self.flow.a_u * (self.u_tau() - u_tauc)
+        crate::laws::transport::threshold_velocity(
+            self.u_tau(),
+            self.flow.tau_c_star,
+            self.particles.density,
+            self.flow.density,
+            self.g(),
+            self.particles.size.d50,
+            self.flow.a_u,
+        )
+        .1
     }
 
     /// Check every value; the error names the key and the allowed range.

@@ -1,5 +1,6 @@
-//! Run-directory outputs: `series.csv`, snapshots, manifest (see
-//! `docs/output.md`). Output sinks implement [`OutputSink`].
+//! Run-directory outputs: `series.csv` and snapshots (see
+//! `docs/output.md`). Output sinks implement [`OutputSink`]. The manifest
+//! and the run paths live in [`crate::io::rundir`] (re-exported here).
 
 use crate::config::Precision;
 use crate::engine::state::State;
@@ -7,7 +8,9 @@ use crate::io::npy::{self, Dtype, NpyAppender};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+pub use crate::io::rundir::{Manifest, RunPaths, Status};
 
 /// Write a file atomically: temporary file, fsync, rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -226,85 +229,6 @@ impl OutputSink for Snapshots {
     }
 }
 
-/// Status of a run, as recorded in the manifest.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    Running,
-    Interrupted,
-    Failed,
-    Finished,
-}
-
-/// `manifest.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Manifest {
-    pub program: String,
-    pub version: String,
-    pub git_revision: Option<String>,
-    pub seed: u64,
-    pub threads: usize,
-    pub started: String,
-    pub ended: Option<String>,
-    pub status: Status,
-    pub reason: Option<String>,
-    pub n_particles: usize,
-    /// Nominal d50 (used in q*, tau*), m.
-    pub d50_nominal: f64,
-    /// Realised volume-weighted d50 of the particles, m.
-    pub d50_realised_volume: f64,
-    pub lx: f64,
-    pub ly: f64,
-    pub rho_s: f64,
-    pub rho_f: f64,
-    /// |g|, m/s^2.
-    pub g: f64,
-    pub tau_star: f64,
-    /// Pa.
-    pub tau0: f64,
-    /// m/s.
-    pub u_tau: f64,
-    /// Threshold velocity u_th (eq. 17), m/s.
-    pub u_th: f64,
-    /// t_s, s.
-    pub spinup: f64,
-    /// T, s.
-    pub duration: f64,
-    pub output_interval: f64,
-    pub integrator: String,
-    pub dt: f64,
-    /// Frames written.
-    pub frames: u64,
-    /// Steps done.
-    pub steps: u64,
-    /// Settle time used, s.
-    pub settle_time: Option<f64>,
-    /// Particles fixed by roughening.
-    pub fixed_particles: usize,
-    /// Wall seconds.
-    pub wall_seconds: f64,
-    /// Command line that made the run.
-    pub command: String,
-    /// Where this run's bed came from.
-    pub bed_source: String,
-    /// Set when the run was scaled down from its config (e.g. by
-    /// `bedload sweep --scale-run`); the analysis marks every output with it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scale_note: Option<String>,
-}
-
-impl Manifest {
-    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        let s = serde_json::to_string_pretty(self).expect("manifest serialises");
-        atomic_write(&dir.join("manifest.json"), s.as_bytes())
-    }
-    pub fn read(dir: &Path) -> std::io::Result<Manifest> {
-        let s = std::fs::read_to_string(dir.join("manifest.json"))?;
-        serde_json::from_str(&s)
-            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
-    }
-}
-
 /// The current UTC time as RFC 3339 (no external crate).
 pub fn now_rfc3339() -> String {
     let t = std::time::SystemTime::now()
@@ -337,30 +261,4 @@ pub fn git_revision() -> Option<String> {
         return Some(r.to_string());
     }
     None
-}
-
-/// Paths inside a run directory.
-pub struct RunPaths {
-    pub dir: PathBuf,
-}
-
-impl RunPaths {
-    pub fn new(dir: impl Into<PathBuf>) -> Self {
-        RunPaths { dir: dir.into() }
-    }
-    pub fn config(&self) -> PathBuf {
-        self.dir.join("config.toml")
-    }
-    pub fn series(&self) -> PathBuf {
-        self.dir.join("series.csv")
-    }
-    pub fn bed(&self) -> PathBuf {
-        self.dir.join("bed.csv")
-    }
-    pub fn snapshots(&self) -> PathBuf {
-        self.dir.join("snapshots")
-    }
-    pub fn checkpoint(&self) -> PathBuf {
-        self.dir.join("checkpoint.bin")
-    }
 }

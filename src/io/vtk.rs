@@ -7,9 +7,28 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
-use crate::analysis::run::RunData;
-use crate::analysis::single::{threshold_velocity, AnalysisParams};
 use crate::io::npy;
+use crate::io::rundir::RunData;
+use crate::laws::transport::{self, threshold_velocity};
+
+/// The constants of eq. 17 behind the `moving` array (dimensionless;
+/// default: the paper's a_u = 5, tau_c* = 0.051).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MovingThreshold {
+    /// a_u of u_th = a_u (u_tau - u_tauc).
+    pub a_u: f64,
+    /// tau_c* of u_tauc.
+    pub tau_c_star: f64,
+}
+
+impl Default for MovingThreshold {
+    fn default() -> Self {
+        MovingThreshold {
+            a_u: transport::A_U,
+            tau_c_star: transport::TAU_C_STAR,
+        }
+    }
+}
 
 /// What [`export_vtk`] wrote.
 #[derive(Debug, Clone, PartialEq)]
@@ -22,10 +41,10 @@ pub struct VtkExport {
     pub u_th: f64,
 }
 
-/// [`export_vtk_with`] with the default analysis parameters (for u_th) and
-/// every frame.
+/// [`export_vtk_with`] with the paper's a_u and tau_c* (for u_th) and every
+/// frame.
 pub fn export_vtk(run_dir: &Path, out_dir: &Path) -> Result<VtkExport> {
-    export_vtk_with(run_dir, out_dir, &AnalysisParams::default(), 1)
+    export_vtk_with(run_dir, out_dir, &MovingThreshold::default(), 1)
 }
 
 /// Write `out_dir/frame_NNNNN.vtp` for every `every`-th frame (NNNNN is the
@@ -41,7 +60,7 @@ pub fn export_vtk(run_dir: &Path, out_dir: &Path) -> Result<VtkExport> {
 pub fn export_vtk_with(
     run_dir: &Path,
     out_dir: &Path,
-    params: &AnalysisParams,
+    params: &MovingThreshold,
     every: usize,
 ) -> Result<VtkExport> {
     let run = RunData::load(run_dir)?;

@@ -6,7 +6,9 @@
 //! - [`fluid`]: the log law, Drake-Calantoni drag, Schmeeckle-Nelson
 //!   shielding (eqs. 8-11).
 //! - [`sizes`]: grain-size distributions and their medians.
+//! - [`transport`]: the threshold velocity of eq. 17.
 
 pub mod contact;
 pub mod fluid;
 pub mod sizes;
+pub mod transport;

@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-pub use crate::analysis::run::{is_run_finished, run_status};
+pub use crate::io::rundir::{is_run_finished, run_status};
 
 /// Supported `version` of the sweep file format.
 pub const SWEEP_VERSION: u32 = 1;
