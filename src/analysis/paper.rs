@@ -122,20 +122,19 @@ pub struct Table3Row {
     pub s_e_hat: f64,
 }
 
-/// The paper's Table 3.
+/// The paper's Table 3 (tau* from Table 2).
 pub const TABLE3: [Table3Row; 7] = [
-    row("1", 0.1193, 0.050, 36.38, 0.393, -0.71, 0.255),
-    row("2", 0.1052, 0.029, 36.86, 0.353, -0.77, 0.276),
-    row("3", 0.1044, 0.033, 36.83, 0.374, -0.73, 0.254),
-    row("4", 0.0915, 0.022, 36.38, 0.340, -0.70, 0.238),
-    row("5", 0.0908, 0.020, 36.14, 0.330, -0.69, 0.270),
-    row("6", 0.0844, 0.016, 36.17, 0.311, -0.62, 0.254),
-    row("7", 0.0757, 0.012, 36.18, 0.296, -0.46, 0.281),
+    row("1", 0.050, 36.38, 0.393, -0.71, 0.255),
+    row("2", 0.029, 36.86, 0.353, -0.77, 0.276),
+    row("3", 0.033, 36.83, 0.374, -0.73, 0.254),
+    row("4", 0.022, 36.38, 0.340, -0.70, 0.238),
+    row("5", 0.020, 36.14, 0.330, -0.69, 0.270),
+    row("6", 0.016, 36.17, 0.311, -0.62, 0.254),
+    row("7", 0.012, 36.18, 0.296, -0.46, 0.281),
 ];
 
 const fn row(
     run: &'static str,
-    tau_star: f64,
     q_star: f64,
     eta_mm: f64,
     s_eta_hat: f64,
@@ -144,7 +143,7 @@ const fn row(
 ) -> Table3Row {
     Table3Row {
         run,
-        tau_star,
+        tau_star: table2_tau(run),
         q_star,
         eta_mm,
         s_eta_hat,
@@ -169,57 +168,53 @@ pub struct Table2Row {
     pub tau_star: f64,
 }
 
-/// The paper's Table 2 (all with ks = 3.5 d50, z1 = 2 d50).
-pub const TABLE2: [Table2Row; 9] = [
-    Table2Row {
-        run: "1",
-        n: 3000,
-        tau_star: 0.1193,
-    },
-    Table2Row {
-        run: "2",
-        n: 3000,
-        tau_star: 0.1052,
-    },
-    Table2Row {
-        run: "3",
-        n: 3000,
-        tau_star: 0.1044,
-    },
-    Table2Row {
-        run: "3a",
-        n: 10000,
-        tau_star: 0.1044,
-    },
-    Table2Row {
-        run: "3b",
-        n: 15000,
-        tau_star: 0.1044,
-    },
-    Table2Row {
-        run: "4",
-        n: 3000,
-        tau_star: 0.0915,
-    },
-    Table2Row {
-        run: "5",
-        n: 3000,
-        tau_star: 0.0908,
-    },
-    Table2Row {
-        run: "6",
-        n: 3000,
-        tau_star: 0.0844,
-    },
-    Table2Row {
-        run: "7",
-        n: 3000,
-        tau_star: 0.0757,
-    },
-];
+/// The paper's Table 2 (all with ks = 3.5 d50, z1 = 2 d50), from its one
+/// copy, [`crate::config::PAPER_TABLE2`] (which the `paper-*` presets use).
+pub fn table2() -> impl Iterator<Item = Table2Row> {
+    crate::config::PAPER_TABLE2
+        .iter()
+        .map(|&(run, n, tau_star)| Table2Row { run, n, tau_star })
+}
+
+/// tau* of a run of Table 2 (compile-time error for a label not in it).
+const fn table2_tau(label: &str) -> f64 {
+    let t = crate::config::PAPER_TABLE2;
+    let mut i = 0;
+    while i < t.len() {
+        let (a, b) = (t[i].0.as_bytes(), label.as_bytes());
+        if a.len() == b.len() {
+            let mut k = 0;
+            while k < a.len() && a[k] == b[k] {
+                k += 1;
+            }
+            if k == a.len() {
+                return t[i].2;
+            }
+        }
+        i += 1;
+    }
+    panic!("run label not in Table 2")
+}
 
 /// Table 4: fitted constants (this paper's simulations).
 pub const TABLE4_SIM: (f64, f64, f64, f64) = (2.59, 0.051, 0.84, 0.29);
 /// Table 4: Wong et al. (2007) experiments (the paper prints tau_c* as 0.55
 /// and 0.51, a misprint for 0.0549 and 0.051).
 pub const TABLE4_EXP: (f64, f64, f64, f64) = (2.66, 0.0549, 3.09, 0.56);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table3_tau_star_is_table2s() {
+        let t2: Vec<Table2Row> = table2().collect();
+        assert_eq!(t2.len(), 9);
+        assert_eq!((t2[3].run, t2[3].n, t2[3].tau_star), ("3a", 10000, 0.1044));
+        // the values printed in the paper's Table 3
+        let printed = [0.1193, 0.1052, 0.1044, 0.0915, 0.0908, 0.0844, 0.0757];
+        for (r, p) in TABLE3.iter().zip(printed) {
+            assert_eq!(r.tau_star, p, "run {}", r.run);
+        }
+    }
+}

@@ -628,22 +628,10 @@ fn hist_rows(h: &Histogram, d50: f64, fits: &[&dyn Fn(f64) -> f64]) -> Vec<Vec<S
 // analyze_run
 // ---------------------------------------------------------------------------
 
+/// Times (s) and q* of `dir/series.csv`, if it is there and readable.
 fn read_series_q_star(dir: &Path) -> Option<(Vec<f64>, Vec<f64>)> {
-    let text = std::fs::read_to_string(dir.join("series.csv")).ok()?;
-    let mut lines = text
-        .lines()
-        .filter(|l| !l.trim().is_empty() && !l.starts_with('#'));
-    let header: Vec<&str> = lines.next()?.split(',').map(str::trim).collect();
-    let it = header.iter().position(|h| *h == "time")?;
-    let iq = header.iter().position(|h| *h == "q_star")?;
-    let mut t = Vec::new();
-    let mut q = Vec::new();
-    for l in lines {
-        let c: Vec<&str> = l.split(',').collect();
-        t.push(c.get(it)?.trim().parse().ok()?);
-        q.push(c.get(iq)?.trim().parse().ok()?);
-    }
-    Some((t, q))
+    let rows = crate::io::output::read_series(&dir.join("series.csv")).ok()?;
+    Some(rows.iter().map(|r| (r.time, r.q_star)).unzip())
 }
 
 /// Analyse one run directory: read it, compute every statistic, and write

@@ -63,6 +63,80 @@ impl SeriesRow {
     }
 }
 
+/// Read `series.csv` (the one reader of the format; columns found by their
+/// header names, in any order, each of [`SERIES_HEADER`] required; blank
+/// lines and lines starting with `#` skipped). Errors name the file, the
+/// line and the column.
+pub fn read_series(path: &Path) -> anyhow::Result<Vec<SeriesRow>> {
+    use anyhow::Context;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    parse_series(&text, &path.display().to_string())
+}
+
+/// [`read_series`] on text; `origin` names the file in errors.
+pub fn parse_series(text: &str, origin: &str) -> anyhow::Result<Vec<SeriesRow>> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (_, head) = lines
+        .next()
+        .ok_or_else(|| anyhow::anyhow!("{origin}: empty, no header line"))?;
+    let head: Vec<&str> = head.split(',').map(str::trim).collect();
+    let mut col = [0usize; 8];
+    for (c, name) in col.iter_mut().zip(SERIES_HEADER.split(',')) {
+        *c = head
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| anyhow::anyhow!("{origin}: no column `{name}` in the header"))?;
+    }
+    let mut rows = Vec::new();
+    for (i, l) in lines {
+        let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        let get = |k: usize| -> anyhow::Result<&str> {
+            f.get(col[k]).copied().ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{origin}, line {}: no column {}",
+                    i + 1,
+                    SERIES_HEADER.split(',').nth(k).unwrap_or("?")
+                )
+            })
+        };
+        let num = |k: usize| -> anyhow::Result<f64> {
+            let v = get(k)?;
+            v.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{origin}, line {}: `{v}` in column {} is not a number",
+                    i + 1,
+                    SERIES_HEADER.split(',').nth(k).unwrap_or("?")
+                )
+            })
+        };
+        let count = |k: usize| -> anyhow::Result<usize> {
+            let v = get(k)?;
+            v.parse().map_err(|_| {
+                anyhow::anyhow!(
+                    "{origin}, line {}: `{v}` in column {} is not a count",
+                    i + 1,
+                    SERIES_HEADER.split(',').nth(k).unwrap_or("?")
+                )
+            })
+        };
+        rows.push(SeriesRow {
+            time: num(0)?,
+            q: num(1)?,
+            q_star: num(2)?,
+            z_bed: num(3)?,
+            moving: count(4)?,
+            kinetic_energy: num(5)?,
+            max_overlap_d50: num(6)?,
+            contacts: count(7)?,
+        });
+    }
+    Ok(rows)
+}
+
 /// Something that receives output frames.
 pub trait OutputSink {
     /// Write one frame.
@@ -261,4 +335,42 @@ pub fn git_revision() -> Option<String> {
         return Some(r.to_string());
     }
     None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_round_trip_and_errors() {
+        let r = SeriesRow {
+            time: 0.25,
+            q: 1.5e-6,
+            q_star: 0.0316,
+            z_bed: 0.031,
+            moving: 12,
+            kinetic_energy: 2.0e-5,
+            max_overlap_d50: 0.004,
+            contacts: 900,
+        };
+        let text = format!("{SERIES_HEADER}\n# comment\n{}\n\n", r.csv());
+        let back = parse_series(&text, "s.csv").unwrap();
+        assert_eq!(back, vec![r]);
+        // columns by name, in any order
+        let swapped = "q_star,time,q,z_bed,moving,kinetic_energy,max_overlap_d50,contacts\n0.5,1.0,2e-6,0.03,3,0,0,7\n";
+        let b = parse_series(swapped, "s.csv").unwrap();
+        assert_eq!((b[0].time, b[0].q_star, b[0].contacts), (1.0, 0.5, 7));
+        let e = parse_series("time,q\n", "s.csv").unwrap_err().to_string();
+        assert!(e.contains("s.csv") && e.contains("`q_star`"), "{e}");
+        let bad = format!("{SERIES_HEADER}\n0.1,x,0,0,0,0,0,0\n");
+        let e = parse_series(&bad, "s.csv").unwrap_err().to_string();
+        assert!(
+            e.contains("line 2") && e.contains("`x`") && e.contains("q"),
+            "{e}"
+        );
+        let e = parse_series(&format!("{SERIES_HEADER}\n0.1,0,0,0,1.5,0,0,0\n"), "s.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("moving"), "{e}");
+    }
 }

@@ -133,8 +133,7 @@ impl SweepSpec {
                 name: "paper".into(),
                 base: "paper-3".into(),
                 scale_run: None,
-                runs: crate::analysis::paper::TABLE2
-                    .iter()
+                runs: crate::analysis::paper::table2()
                     .map(|r| SweepRun {
                         label: r.run.into(),
                         base: Some(format!("paper-{}", r.run)),
