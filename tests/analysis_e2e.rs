@@ -63,6 +63,20 @@ fn series(p: &Path) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// `label:outcome` of each run of the latest sweep, from `sweep.json`.
+fn outcomes(sw: &Path) -> Vec<String> {
+    let j = json(&sw.join("sweep.json"));
+    j["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| {
+            let s = |k: &str| r[k].as_str().unwrap_or_default().to_string();
+            format!("{}:{}", s("label"), s("outcome"))
+        })
+        .collect()
+}
+
 #[test]
 fn run_analyze_and_export_vtk() {
     let tmp = tempfile::tempdir().unwrap();
@@ -297,7 +311,7 @@ set = { "flow.tau_star" = 0.15 }
         .unwrap()
         .contains("SCALED"));
     assert!(sw.join("fig4b_q_vs_tau.png").is_file());
-    assert!(err.contains("started") && err.contains("q*"), "{err}");
+    assert_eq!(outcomes(&sw), ["hi:started", "lo:started"]);
 
     // a second invocation redoes nothing
     let started = |l: &str| json(&sw.join(l).join("manifest.json"))["started"].clone();
@@ -305,8 +319,7 @@ set = { "flow.tau_star" = 0.15 }
     let (code, out, err) = bedload(&args, d);
     assert_eq!(code, 0, "second sweep failed: {err}\n{out}");
     assert_eq!((started("hi"), started("lo")), before);
-    assert!(!err.contains("started ("), "a run was redone: {err}");
-    assert!(err.contains("already finished"), "{err}");
+    assert_eq!(outcomes(&sw), ["hi:kept", "lo:kept"], "{err}");
 
     // an unfinished run with a checkpoint is continued from it, not redone,
     // and gives the same outputs
@@ -323,8 +336,7 @@ set = { "flow.tau_star" = 0.15 }
     interrupt();
     let (code, out, err) = bedload(&args, d);
     assert_eq!(code, 0, "resume failed: {err}\n{out}");
-    assert!(err.contains("continues from its checkpoint"), "{err}");
-    assert!(err.contains("run lo: resuming"), "{err}");
+    assert_eq!(outcomes(&sw), ["hi:kept", "lo:resumed"], "{err}");
     assert_eq!(json(&mp)["status"].as_str(), Some("finished"));
     assert_eq!((started("hi"), started("lo")), before);
     assert_eq!(
@@ -343,7 +355,7 @@ set = { "flow.tau_star" = 0.15 }
         Some("finished"),
         "lo not redone"
     );
-    assert!(err.contains("run lo: started"), "{err}");
+    assert_eq!(outcomes(&sw), ["hi:kept", "lo:redone"], "{err}");
     assert_eq!(
         std::fs::read(sw.join("lo/series.csv")).unwrap(),
         series_before

@@ -1,21 +1,20 @@
 //! The analysis subcommands of the CLI: `analyze`, `sweep` and `export vtk`
 //! (docs/analysis.md). A thin layer over `bedload::analysis` and
-//! `bedload::protocol::run`; bad input is a [`InputError`] (exit code 2).
+//! `bedload::sweep`: argument parsing and printing only; bad input is a [`InputError`] (exit code 2).
 
 use anyhow::{Context, Result};
 use bedload::analysis::{self, AnalysisParams, HeightRef, Summary};
-use bedload::config::Config;
-use bedload::engine::state::Phase;
 use bedload::error::{InputError, RunError};
 use bedload::io::vtk;
-use bedload::protocol::run::{self, Observer, RunOptions};
-use bedload::sweep::{self, SweepSpec};
+use bedload::protocol::run;
+use bedload::sweep::{
+    self, PlanInput, PlanState, RunOutcome, ScheduleOptions, SweepObserver, SweepSpec, Task,
+};
 use clap::{ArgGroup, Args, Subcommand, ValueEnum};
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
-use std::time::{Duration, Instant};
+use std::sync::Arc;
+use std::time::Instant;
 
 fn input(msg: impl Into<String>) -> anyhow::Error {
     InputError::Other(msg.into()).into()
@@ -283,113 +282,6 @@ pub struct SweepArgs {
     analysis: AnalysisArgs,
 }
 
-/// One run of the sweep, resolved.
-struct Task {
-    label: String,
-    cfg: Config,
-    dir: PathBuf,
-    /// Index of the run whose settled bed this one starts from.
-    bed_from: Option<usize>,
-    /// Already finished before this invocation: only analysed.
-    finished: bool,
-    /// Redone from its own earlier bed.csv.
-    reuses_own_bed: bool,
-    /// Unfinished, with a checkpoint and the same config: continued from
-    /// the checkpoint (as `bedload resume`) instead of redone.
-    resumable: bool,
-    scale_note: Option<String>,
-}
-
-#[derive(Debug, Clone)]
-enum TaskState {
-    Pending,
-    Running,
-    Done(Box<Summary>),
-    Failed(String),
-}
-
-struct Shared {
-    states: Mutex<(Vec<TaskState>, Vec<bool>)>,
-    cv: Condvar,
-}
-
-impl Shared {
-    fn set_bed_ready(&self, i: usize) {
-        let mut g = self.states.lock().unwrap_or_else(|e| e.into_inner());
-        g.1[i] = true;
-        self.cv.notify_all();
-    }
-}
-
-/// Per-run observer inside a sweep: no progress bar; tells waiting runs when
-/// the bed is saved (the flow phase starts right after `bed.csv` is written).
-struct SweepObs {
-    shared: Arc<Shared>,
-    idx: usize,
-    tag: String,
-}
-
-impl Observer for SweepObs {
-    fn phase_started(&mut self, phase: Phase, _expected: f64) {
-        if phase == Phase::Flow {
-            self.shared.set_bed_ready(self.idx);
-        }
-    }
-    fn note(&mut self, msg: &str) {
-        eprintln!("{}   {msg}", self.tag);
-    }
-}
-
-/// The parts of a config that decide its settled bed.
-fn bed_key(c: &Config) -> String {
-    serde_json::to_string(&(
-        c.seed,
-        &c.domain,
-        &c.particles,
-        &c.contact,
-        &c.settle,
-        c.time.dt,
-        format!("{:?}", c.time.integrator),
-        c.flow.density,
-        c.flow.buoyancy,
-    ))
-    .unwrap_or_default()
-}
-
-/// Number of particle rows in a particle CSV (None if unreadable).
-fn csv_rows(p: &Path) -> Option<usize> {
-    let t = std::fs::read_to_string(p).ok()?;
-    Some(
-        t.lines()
-            .skip(1)
-            .filter(|l| !l.trim().is_empty() && !l.starts_with('#'))
-            .count(),
-    )
-}
-
-fn toml_str(p: &Path) -> String {
-    toml::Value::String(p.display().to_string()).to_string()
-}
-
-fn fmt_f(x: f64) -> String {
-    // `{:?}` always gives a TOML float (`2.0`, `0.25`, `1e-7`).
-    format!("{x:?}")
-}
-
-/// A stored config equal to `cfg` up to its name and bed/scene paths?
-fn same_config(dir: &Path, cfg: &Config) -> bool {
-    let Ok(mut old) = Config::load(&dir.join("config.toml").display().to_string(), &[]) else {
-        return false;
-    };
-    let mut new = cfg.clone();
-    for c in [&mut old, &mut new] {
-        c.name.clear();
-        c.particles.bed.clear();
-        c.particles.initial.clear();
-    }
-    old == new
-}
-
 fn load_spec(a: &SweepArgs) -> Result<(SweepSpec, PathBuf)> {
     if let Some(name) = &a.preset {
         let spec = SweepSpec::builtin(name).ok_or_else(|| {
@@ -417,107 +309,92 @@ fn load_spec(a: &SweepArgs) -> Result<(SweepSpec, PathBuf)> {
     Ok((spec, base))
 }
 
-/// A run's base: a preset name, or a config path relative to the working
-/// directory or else to the sweep file's folder.
-fn resolve_base(base: &str, spec_dir: &Path) -> String {
-    let p = Path::new(base);
-    if Config::preset(base).is_ok() || p.exists() || p.is_absolute() {
-        return base.to_string();
-    }
-    let cand = spec_dir.join(p);
-    if cand.exists() {
-        cand.display().to_string()
-    } else {
-        base.to_string()
+/// Prints what the sweep does, one stderr line per event.
+struct SweepPrinter {
+    n: usize,
+}
+
+impl SweepPrinter {
+    fn tag(&self, i: usize, t: &Task) -> String {
+        format!("[{}/{}] run {}:", i + 1, self.n, t.label)
     }
 }
 
-/// Resolve every run: configs (scaled), beds, what is finished.
-fn plan_tasks(
-    a: &SweepArgs,
-    spec: &SweepSpec,
-    spec_dir: &Path,
-    sweep_dir: &Path,
-    scale: Option<f64>,
-) -> Result<Vec<Task>> {
-    let reqs = sweep::plan(spec, sweep_dir);
-    let mut tasks: Vec<Task> = Vec::with_capacity(reqs.len());
-    // (base, overrides) of each run, to reload it with a bed
-    let mut loaded: Vec<(String, Vec<String>)> = Vec::with_capacity(reqs.len());
-    for r in &reqs {
-        let base = resolve_base(&r.base, spec_dir);
-        let mut ov: Vec<String> = a.set.clone();
-        ov.extend(r.overrides.iter().map(|(k, v)| format!("{k}={v}")));
-        let named = |e: InputError| input(format!("sweep run `{}`: {e}", r.label));
-        let mut cfg = Config::load(&base, &ov).map_err(named)?;
-        let mut scale_note = cfg.window_note(&base);
-        if let Some(s) = scale {
-            let (ts, t) = (cfg.time.spinup, cfg.time.duration);
-            ov.push(format!("time.spinup={}", fmt_f(ts * s)));
-            ov.push(format!("time.duration={}", fmt_f(t * s)));
-            cfg = Config::load(&base, &ov).map_err(named)?;
-            scale_note = Some(format!(
-                "scaled run: t_s and T x {s} (t_s = {} s, T = {} s instead of {ts} s, {t} s)",
-                cfg.time.spinup, cfg.time.duration
-            ));
+impl SweepObserver for SweepPrinter {
+    fn run_started(&self, i: usize, t: &Task, outcome: &RunOutcome, threads: usize) {
+        let tag = self.tag(i, t);
+        if *outcome == RunOutcome::Kept {
+            eprintln!("{tag} already finished, not redone; analysing");
+            return;
         }
-        tasks.push(Task {
-            label: r.label.clone(),
-            finished: analysis::is_run_finished(&r.dir),
-            cfg,
-            dir: r.dir.clone(),
-            bed_from: None,
-            reuses_own_bed: false,
-            resumable: false,
-            scale_note,
-        });
-        loaded.push((base, ov));
-    }
-    // The paper runs every stress on one bed: runs whose bed would be the
-    // same (same particles, box, seed, settling) share the first one's.
-    let mut owner: BTreeMap<String, usize> = BTreeMap::new();
-    for (i, t) in tasks.iter_mut().enumerate() {
-        let c = &t.cfg;
-        if !(c.particles.bed.is_empty() && c.particles.initial.is_empty() && c.settle.enabled) {
-            continue;
-        }
-        let key = bed_key(c);
-        match owner.get(&key) {
-            Some(&o) => t.bed_from = Some(o),
-            None => {
-                owner.insert(key, i);
-            }
-        }
-    }
-    for i in 0..tasks.len() {
-        let bed = match tasks[i].bed_from {
-            Some(o) => tasks[o].dir.join("bed.csv"),
-            None => {
-                // Resume: a self-settling run that stopped after settling
-                // starts again from its own bed.csv.
-                let c = &tasks[i].cfg;
-                let own = tasks[i].dir.join("bed.csv");
-                if tasks[i].finished
-                    || !(c.particles.bed.is_empty() && c.particles.initial.is_empty())
-                    || csv_rows(&own) != Some(c.particles.n)
-                {
-                    continue;
-                }
-                tasks[i].reuses_own_bed = true;
-                own
-            }
+        let how = if *outcome == RunOutcome::Resumed {
+            "resuming from its checkpoint"
+        } else {
+            "started"
         };
-        let (base, ov) = &mut loaded[i];
-        ov.push(format!("particles.bed={}", toml_str(&bed)));
-        tasks[i].cfg = Config::load(base, ov)
-            .map_err(|e| input(format!("sweep run `{}`: {e}", tasks[i].label)))?;
+        eprintln!(
+            "{tag} {how} (N = {}, tau* = {:.4}, {threads} thread{}) -> {}",
+            t.cfg.particles.n,
+            t.cfg.tau_star(),
+            if threads == 1 { "" } else { "s" },
+            t.dir.display()
+        );
     }
-    for t in tasks.iter_mut() {
-        t.resumable = !t.finished
-            && t.dir.join(bedload::io::checkpoint::FILE).is_file()
-            && same_config(&t.dir, &t.cfg);
+    fn run_note(&self, i: usize, t: &Task, msg: &str) {
+        eprintln!("{}   {msg}", self.tag(i, t));
     }
-    Ok(tasks)
+    fn run_finished(&self, i: usize, t: &Task, r: &run::RunSummary) {
+        eprintln!(
+            "{} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",
+            self.tag(i, t),
+            r.wall_seconds,
+            r.q_star_mean
+        );
+    }
+    fn run_analysed(&self, i: usize, t: &Task, s: &Summary, wall: f64) {
+        eprintln!(
+            "{} analysed: q*_T = {:.4}, s_eta/d50 = {}, {} entrainment events ({wall:.1} s wall in all){}",
+            self.tag(i, t),
+            s.transport.q_star_mean,
+            s.bed
+                .s_eta_d50
+                .map_or("n/a".into(), |x| format!("{x:.3}")),
+            s.entrainment.events,
+            if s.scale_note.is_some() { " [SCALED]" } else { "" }
+        );
+    }
+    fn run_interrupted(&self, i: usize, t: &Task) {
+        eprintln!("{} interrupted", self.tag(i, t));
+    }
+    fn run_failed(&self, i: usize, t: &Task, e: &str) {
+        eprintln!("{} FAILED: {e}", self.tag(i, t));
+    }
+}
+
+/// The plan, one stderr line per run.
+fn print_plan(tasks: &[Task]) {
+    let n = tasks.len();
+    for (i, t) in tasks.iter().enumerate() {
+        let what = match t.state {
+            PlanState::Kept => "finished, kept",
+            PlanState::KeptDifferentConfig => {
+                "finished with a DIFFERENT config, kept (delete the directory to redo it)"
+            }
+            PlanState::Resume => "unfinished: continues from its checkpoint",
+            PlanState::Redo => "unfinished: redone from scratch",
+            PlanState::New => "to run",
+        };
+        eprintln!(
+            "  [{}/{n}] run {:<4} N = {:<6} tau* = {:.4}  t_s = {} s, T = {} s; {}; {what}",
+            i + 1,
+            t.label,
+            t.cfg.particles.n,
+            t.cfg.tau_star(),
+            t.cfg.time.spinup,
+            t.cfg.time.duration,
+            t.bed_description(tasks),
+        );
+    }
 }
 
 /// `bedload sweep`.
@@ -554,7 +431,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             sweep_dir.display()
         )));
     }
-    let tasks = plan_tasks(&a, &spec, &spec_dir, &sweep_dir, scale)?;
+    let tasks = sweep::plan_tasks(&PlanInput {
+        spec: &spec,
+        spec_dir: &spec_dir,
+        sweep_dir: &sweep_dir,
+        scale,
+        set: &a.set,
+    })?;
     let n = tasks.len();
     let to_run = tasks.iter().filter(|t| !t.finished).count();
     let total_threads = a.threads.unwrap_or_else(|| {
@@ -575,106 +458,24 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             (None, k) => format!("; {k} run(s) with a changed window (marked in every output)"),
         }
     );
-    for (i, t) in tasks.iter().enumerate() {
-        let bed = match t.bed_from {
-            Some(o) => format!("bed of run {}", tasks[o].label),
-            None if t.reuses_own_bed => "its own earlier bed.csv".into(),
-            None if !t.cfg.particles.bed.is_empty() => t.cfg.particles.bed.clone(),
-            None if !t.cfg.particles.initial.is_empty() => t.cfg.particles.initial.clone(),
-            None => "settles its own bed".into(),
-        };
-        let what = if t.finished {
-            if same_config(&t.dir, &t.cfg) {
-                "finished, kept".to_string()
-            } else {
-                "finished with a DIFFERENT config, kept (delete the directory to redo it)"
-                    .to_string()
-            }
-        } else if t.resumable {
-            "unfinished: continues from its checkpoint".into()
-        } else if t.dir.join("manifest.json").exists() {
-            "unfinished: redone from scratch".into()
-        } else {
-            "to run".into()
-        };
-        eprintln!(
-            "  [{}/{n}] run {:<4} N = {:<6} tau* = {:.4}  t_s = {} s, T = {} s; {bed}; {what}",
-            i + 1,
-            t.label,
-            t.cfg.particles.n,
-            t.cfg.tau_star(),
-            t.cfg.time.spinup,
-            t.cfg.time.duration
-        );
-    }
+    print_plan(&tasks);
     if a.dry_run {
         return Ok(());
     }
-    std::fs::create_dir_all(&sweep_dir)
-        .map_err(|e| RunError::io(&sweep_dir, e))
-        .context("sweep directory")?;
-    if let Ok(t) = toml::to_string(&spec) {
-        let _ = bedload::io::output::atomic_write(&sweep_dir.join("sweep.toml"), t.as_bytes());
-    }
-
-    // ---- run
     let stop = Arc::new(AtomicBool::new(false));
     {
         let stop = stop.clone();
         let _ = ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed));
     }
-    let mut bed_ready = vec![false; n];
-    for (i, t) in tasks.iter().enumerate() {
-        // a resumable run's bed.csv is final: it is written once settling ends
-        bed_ready[i] = (t.finished || t.resumable) && t.dir.join("bed.csv").is_file();
-    }
-    let shared = Arc::new(Shared {
-        states: Mutex::new((vec![TaskState::Pending; n], bed_ready)),
-        cv: Condvar::new(),
-    });
-    let command = std::env::args().collect::<Vec<_>>().join(" ");
-    let pools: Vec<rayon::ThreadPool> = (0..jobs)
-        .map(|_| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(per_run)
-                .build()
-                .map_err(|e| anyhow::anyhow!("thread pool: {e}"))
-        })
-        .collect::<Result<_>>()?;
-    std::thread::scope(|s| {
-        for pool in &pools {
-            let (tasks, shared, stop, params, command) =
-                (&tasks, &shared, &stop, &params, &command);
-            s.spawn(move || worker(pool, tasks, shared, stop, params, command, per_run));
-        }
-    });
-
-    // ---- aggregate
-    let states = shared
-        .states
-        .lock()
-        .unwrap_or_else(|e| e.into_inner())
-        .0
-        .clone();
-    let mut sums = Vec::new();
-    let mut failed = Vec::new();
-    for (t, st) in tasks.iter().zip(states) {
-        match st {
-            TaskState::Done(s) => sums.push((t.label.clone(), *s)),
-            TaskState::Failed(e) => failed.push(format!("{}: {e}", t.label)),
-            _ => failed.push(format!("{}: not run", t.label)),
-        }
-    }
-    if !sums.is_empty() {
-        let agg = analysis::aggregate_with(
-            &sums,
-            &sweep_dir,
-            &analysis::AggregateOptions {
-                figures: params.figures,
-                ..Default::default()
-            },
-        )
-        .context("aggregate")?;
+    let opts = ScheduleOptions {
+        jobs,
+        threads_per_run: per_run,
+        params,
+        command: std::env::args().collect::<Vec<_>>().join(" "),
+        stop,
+    };
+    let report = sweep::run_sweep(&spec, &tasks, &sweep_dir, &opts, &SweepPrinter { n })?;
+    if let Some(agg) = &report.aggregate {
         if let Ok(t) = std::fs::read_to_string(sweep_dir.join("table3.md")) {
             println!("{t}");
         }
@@ -689,174 +490,21 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         }
         println!(
             "{} of {n} runs analysed in {:.1} s; tables and figures in {}",
-            sums.len(),
+            report.summaries.len(),
             t_all.elapsed().as_secs_f64(),
             sweep_dir.display()
         );
     }
-    if stop.load(Ordering::Relaxed) {
+    if report.interrupted {
         return Err(anyhow::Error::from(RunError::Interrupted)
             .context("sweep stopped; run the same command again to resume it"));
     }
-    if !failed.is_empty() {
+    if !report.failed.is_empty() {
         anyhow::bail!(
             "{} of {n} runs failed:\n  {}",
-            failed.len(),
-            failed.join("\n  ")
+            report.failed.len(),
+            report.failed.join("\n  ")
         );
     }
     Ok(())
-}
-
-/// Take runs off the queue (each when its bed is ready), run and analyse them.
-fn worker(
-    pool: &rayon::ThreadPool,
-    tasks: &[Task],
-    shared: &Arc<Shared>,
-    stop: &Arc<AtomicBool>,
-    params: &AnalysisParams,
-    command: &str,
-    threads: usize,
-) {
-    let n = tasks.len();
-    loop {
-        let next = {
-            let mut g = shared.states.lock().unwrap_or_else(|e| e.into_inner());
-            loop {
-                if stop.load(Ordering::Relaxed) {
-                    break None;
-                }
-                let mut found = None;
-                let mut any_pending = false;
-                for i in 0..n {
-                    if !matches!(g.0[i], TaskState::Pending) {
-                        continue;
-                    }
-                    match tasks[i].bed_from {
-                        Some(o) if !tasks[i].finished && !g.1[o] => {
-                            if let TaskState::Failed(_) = g.0[o] {
-                                g.0[i] = TaskState::Failed(format!(
-                                    "not run: run {} that settles its bed failed",
-                                    tasks[o].label
-                                ));
-                                continue;
-                            }
-                            if matches!(g.0[o], TaskState::Done(_)) {
-                                g.0[i] = TaskState::Failed(format!(
-                                    "not run: run {} has no bed.csv (delete its directory to redo it)",
-                                    tasks[o].label
-                                ));
-                                continue;
-                            }
-                            any_pending = true;
-                        }
-                        _ => {
-                            found = Some(i);
-                            break;
-                        }
-                    }
-                }
-                if let Some(i) = found {
-                    g.0[i] = TaskState::Running;
-                    break Some(i);
-                }
-                if !any_pending {
-                    break None;
-                }
-                g = shared
-                    .cv
-                    .wait_timeout(g, Duration::from_millis(500))
-                    .unwrap_or_else(|e| e.into_inner())
-                    .0;
-            }
-        };
-        let Some(i) = next else { break };
-        let t = &tasks[i];
-        let tag = format!("[{}/{n}] run {}:", i + 1, t.label);
-        let result = pool.install(|| run_one(t, i, shared, stop, params, command, threads, &tag));
-        let mut g = shared.states.lock().unwrap_or_else(|e| e.into_inner());
-        match result {
-            Ok(s) => {
-                if t.dir.join("bed.csv").is_file() {
-                    g.1[i] = true;
-                }
-                g.0[i] = TaskState::Done(Box::new(s));
-            }
-            Err(e) if matches!(e.downcast_ref::<RunError>(), Some(RunError::Interrupted)) => {
-                eprintln!("{tag} interrupted");
-                g.0[i] = TaskState::Failed("interrupted".into());
-            }
-            Err(e) => {
-                eprintln!("{tag} FAILED: {e:#}");
-                g.0[i] = TaskState::Failed(format!("{e:#}"));
-            }
-        }
-        shared.cv.notify_all();
-    }
-}
-
-#[allow(clippy::too_many_arguments)]
-fn run_one(
-    t: &Task,
-    idx: usize,
-    shared: &Arc<Shared>,
-    stop: &Arc<AtomicBool>,
-    params: &AnalysisParams,
-    command: &str,
-    threads: usize,
-    tag: &str,
-) -> Result<Summary> {
-    let t0 = Instant::now();
-    let opts = RunOptions {
-        force: true,
-        threads,
-        command: format!("{command} [run {}]", t.label),
-        stop: Some(stop.clone()),
-        scale_note: t.scale_note.clone(),
-    };
-    let mut obs = SweepObs {
-        shared: shared.clone(),
-        idx,
-        tag: tag.to_string(),
-    };
-    if t.finished {
-        eprintln!("{tag} already finished, not redone; analysing");
-    } else {
-        let (how, threads_s) = (
-            if t.resumable {
-                "resuming from its checkpoint"
-            } else {
-                "started"
-            },
-            if threads == 1 { "" } else { "s" },
-        );
-        eprintln!(
-            "{tag} {how} (N = {}, tau* = {:.4}, {threads} thread{threads_s}) -> {}",
-            t.cfg.particles.n,
-            t.cfg.tau_star(),
-            t.dir.display()
-        );
-        let r = if t.resumable {
-            run::resume(&t.dir, &opts, &mut obs)?
-        } else {
-            run::run(&t.cfg, &t.dir, &opts, &mut obs)?
-        };
-        eprintln!(
-            "{tag} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",
-            r.wall_seconds, r.q_star_mean
-        );
-    }
-    let s = analysis::analyze_run(&t.dir, params)
-        .with_context(|| format!("analysis of {}", t.dir.display()))?;
-    eprintln!(
-        "{tag} analysed: q*_T = {:.4}, s_eta/d50 = {}, {} entrainment events ({:.1} s wall in all){}",
-        s.transport.q_star_mean,
-        s.bed
-            .s_eta_d50
-            .map_or("n/a".into(), |x| format!("{x:.3}")),
-        s.entrainment.events,
-        t0.elapsed().as_secs_f64(),
-        if s.scale_note.is_some() { " [SCALED]" } else { "" }
-    );
-    Ok(s)
 }
