@@ -19,7 +19,6 @@
 pub mod aggregate;
 pub mod paper;
 mod plot;
-mod png;
 pub mod single;
 pub mod stats;
 

@@ -324,7 +324,7 @@ impl Figure {
             let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
             draw_figure(root, self)?;
         }
-        super::png::write_rgb(&png_path, &buf, w, h)
+        write_png(&png_path, &buf, w, h)
             .with_context(|| format!("cannot write {}", png_path.display()))?;
         {
             let root = SVGBackend::new(&svg_path, (w, h)).into_drawing_area();
@@ -342,4 +342,17 @@ pub(crate) fn curve(a: f64, b: f64, n: usize, f: impl Fn(f64) -> f64) -> Vec<(f6
             (x, f(x))
         })
         .collect()
+}
+
+/// Write an RGB8 image (`w` x `h` pixels, rows top to bottom) to `path` as
+/// PNG with the `png` crate.
+fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<()> {
+    let file = std::fs::File::create(path)?;
+    let mut enc = png::Encoder::new(std::io::BufWriter::new(file), w, h);
+    enc.set_color(png::ColorType::Rgb);
+    enc.set_depth(png::BitDepth::Eight);
+    let mut writer = enc.write_header()?;
+    writer.write_image_data(rgb)?;
+    writer.finish()?;
+    Ok(())
 }

@@ -94,35 +94,8 @@ pub fn parse_series(text: &str, origin: &str) -> anyhow::Result<Vec<SeriesRow>> 
     let mut rows = Vec::new();
     for (i, l) in lines {
         let f: Vec<&str> = l.split(',').map(str::trim).collect();
-        let get = |k: usize| -> anyhow::Result<&str> {
-            f.get(col[k]).copied().ok_or_else(|| {
-                anyhow::anyhow!(
-                    "{origin}, line {}: no column {}",
-                    i + 1,
-                    SERIES_HEADER.split(',').nth(k).unwrap_or("?")
-                )
-            })
-        };
-        let num = |k: usize| -> anyhow::Result<f64> {
-            let v = get(k)?;
-            v.parse().map_err(|_| {
-                anyhow::anyhow!(
-                    "{origin}, line {}: `{v}` in column {} is not a number",
-                    i + 1,
-                    SERIES_HEADER.split(',').nth(k).unwrap_or("?")
-                )
-            })
-        };
-        let count = |k: usize| -> anyhow::Result<usize> {
-            let v = get(k)?;
-            v.parse().map_err(|_| {
-                anyhow::anyhow!(
-                    "{origin}, line {}: `{v}` in column {} is not a count",
-                    i + 1,
-                    SERIES_HEADER.split(',').nth(k).unwrap_or("?")
-                )
-            })
-        };
+        let num = |k: usize| cell::<f64>(&f, col[k], k, i, origin, "a number");
+        let count = |k: usize| cell::<usize>(&f, col[k], k, i, origin, "a count");
         rows.push(SeriesRow {
             time: num(0)?,
             q: num(1)?,
@@ -135,6 +108,27 @@ pub fn parse_series(text: &str, origin: &str) -> anyhow::Result<Vec<SeriesRow>> 
         });
     }
     Ok(rows)
+}
+
+/// Cell `c` (of column `k` of [`SERIES_HEADER`]) of line index `i`, parsed.
+fn cell<T: std::str::FromStr>(
+    f: &[&str],
+    c: usize,
+    k: usize,
+    i: usize,
+    origin: &str,
+    what: &str,
+) -> anyhow::Result<T> {
+    let name = SERIES_HEADER.split(',').nth(k).unwrap_or("?");
+    let v = f
+        .get(c)
+        .ok_or_else(|| anyhow::anyhow!("{origin}, line {}: no column {name}", i + 1))?;
+    v.parse().map_err(|_| {
+        anyhow::anyhow!(
+            "{origin}, line {}: `{v}` in column {name} is not {what}",
+            i + 1
+        )
+    })
 }
 
 /// Something that receives output frames.
