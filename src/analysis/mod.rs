@@ -5,8 +5,11 @@
 //!   Brownlie).
 //! - reading a run directory: [`RunData`], [`Manifest`] (in
 //!   [`crate::io::rundir`], re-exported here).
-//! - [`single`]: per-run analysis ([`analyze_run`], [`AnalysisParams`],
-//!   [`Summary`]) with the CSVs and Figs. 3a, 5, 6, 8.
+//! - [`single`]: per-run analysis ([`analyze_run`]): orchestration only;
+//!   computation in [`transport`] (eqs. 12-14), [`surface`] (section 4.2)
+//!   and [`entrainment`] (section 4.3, eq. 19); parameters and results in
+//!   [`summary`] ([`AnalysisParams`], [`Summary`]); output (CSVs and Figs.
+//!   3a, 5, 6, 8) in the private `report`.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
 //! - [`paper`]: the paper's runs, results and the published relations.
 //!
@@ -17,10 +20,15 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod aggregate;
+pub mod entrainment;
 pub mod paper;
 mod plot;
+mod report;
 pub mod single;
 pub mod stats;
+pub mod summary;
+pub mod surface;
+pub mod transport;
 
 pub use crate::io::rundir::{is_run_finished, run_status, Manifest, RunData};
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
