@@ -41,6 +41,31 @@ fn points(
         .collect()
 }
 
+/// The runs as points: "simulations" (in the fits) and, when there are
+/// any, "not in fits", at (tau*, y(r)) where y is known.
+fn push_runs(p: &mut Panel, rows: &[AggregateRow], y: &dyn Fn(&AggregateRow) -> Option<f64>) {
+    let ts = |r: &AggregateRow| r.tau_star;
+    p.series.push(Series::new(
+        "simulations",
+        colors::BLUE,
+        Kind::Points(points(rows, y, &ts, true)),
+    ));
+    let excl = points(rows, y, &ts, false);
+    if !excl.is_empty() {
+        p.series
+            .push(Series::new("not in fits", colors::GREY, Kind::Points(excl)));
+    }
+}
+
+/// Render a one-panel figure 1000 px wide to `stem`.png and .svg.
+fn render_one(p: Panel, stem: &Path) -> Result<Vec<PathBuf>> {
+    Figure {
+        width: 1000,
+        panels: vec![p],
+    }
+    .render(stem)
+}
+
 /// Figs. 4a, 4b, 7 and 9 into `out`; returns the files written.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn figures(
@@ -83,28 +108,13 @@ fn fig4a(f: &FigInput) -> Result<Vec<PathBuf>> {
         tmax,
         ..
     } = *f;
-    let mut files = Vec::new();
-    let pts = |y: &dyn Fn(&AggregateRow) -> Option<f64>,
-               x: &dyn Fn(&AggregateRow) -> f64,
-               used: bool| points(f.rows, y, x, used);
-    let ts = |r: &AggregateRow| r.tau_star;
-    // Fig. 4a
     let mut p = Panel::new(
         format!("Fig. 4a: q*^(2/3) vs tau* (eq. 15, linearised){tag}"),
         "tau* (-)",
         "q*^(2/3) (-)",
     );
     let q23 = |r: &AggregateRow| (r.q_star >= 0.0).then(|| r.q_star.powf(2.0 / 3.0));
-    p.series.push(Series::new(
-        "simulations",
-        colors::BLUE,
-        Kind::Points(pts(&q23, &ts, true)),
-    ));
-    let excl = pts(&q23, &ts, false);
-    if !excl.is_empty() {
-        p.series
-            .push(Series::new("not in fits", colors::GREY, Kind::Points(excl)));
-    }
+    push_runs(&mut p, f.rows, &q23);
     if let Some(f) = lin {
         p.series.push(Series::new(
             format!(
@@ -132,15 +142,7 @@ fn fig4a(f: &FigInput) -> Result<Vec<PathBuf>> {
     ));
     p.x_range = Some((tmin, tmax));
     p.legend = Legend::UpperLeft;
-    files.extend(
-        Figure {
-            width: 1000,
-            panels: vec![p],
-        }
-        .render(&out.join("fig4a_q23_vs_tau"))?,
-    );
-
-    Ok(files)
+    render_one(p, &out.join("fig4a_q23_vs_tau"))
 }
 
 /// Fig. 4b: q* vs tau* with the fits and the published relations.
@@ -154,28 +156,13 @@ fn fig4b(f: &FigInput) -> Result<Vec<PathBuf>> {
         tmax,
         ..
     } = *f;
-    let mut files = Vec::new();
-    let pts = |y: &dyn Fn(&AggregateRow) -> Option<f64>,
-               x: &dyn Fn(&AggregateRow) -> f64,
-               used: bool| points(f.rows, y, x, used);
-    let ts = |r: &AggregateRow| r.tau_star;
-    // Fig. 4b
     let mut p = Panel::new(
         format!("Fig. 4b: q* vs tau* with published relations{tag}"),
         "tau* (-)",
         "q* (-)",
     );
     let qs = |r: &AggregateRow| Some(r.q_star);
-    p.series.push(Series::new(
-        "simulations",
-        colors::BLUE,
-        Kind::Points(pts(&qs, &ts, true)),
-    ));
-    let excl = pts(&qs, &ts, false);
-    if !excl.is_empty() {
-        p.series
-            .push(Series::new("not in fits", colors::GREY, Kind::Points(excl)));
-    }
+    push_runs(&mut p, f.rows, &qs);
     if let Some(f) = lin {
         p.series.push(Series::new(
             format!(
@@ -211,15 +198,7 @@ fn fig4b(f: &FigInput) -> Result<Vec<PathBuf>> {
     }
     p.x_range = Some((tmin, tmax));
     p.legend = Legend::UpperLeft;
-    files.extend(
-        Figure {
-            width: 1000,
-            panels: vec![p],
-        }
-        .render(&out.join("fig4b_q_vs_tau"))?,
-    );
-
-    Ok(files)
+    render_one(p, &out.join("fig4b_q_vs_tau"))
 }
 
 /// Fig. 7: s_eta/d50 vs tau* with the eq. 18 fit.
@@ -231,28 +210,13 @@ fn fig7(f: &FigInput) -> Result<Vec<PathBuf>> {
         tmax,
         ..
     } = *f;
-    let mut files = Vec::new();
-    let pts = |y: &dyn Fn(&AggregateRow) -> Option<f64>,
-               x: &dyn Fn(&AggregateRow) -> f64,
-               used: bool| points(f.rows, y, x, used);
-    let ts = |r: &AggregateRow| r.tau_star;
-    // Fig. 7
     let mut p = Panel::new(
         format!("Fig. 7: bed roughness s_eta/d50 vs tau* (eq. 18){tag}"),
         "tau* (-)",
         "s_eta / d50 (-)",
     );
     let se = |r: &AggregateRow| r.s_eta_d50;
-    p.series.push(Series::new(
-        "simulations",
-        colors::BLUE,
-        Kind::Points(pts(&se, &ts, true)),
-    ));
-    let excl = pts(&se, &ts, false);
-    if !excl.is_empty() {
-        p.series
-            .push(Series::new("not in fits", colors::GREY, Kind::Points(excl)));
-    }
+    push_runs(&mut p, f.rows, &se);
     let t0: f64 = 0.06;
     if let Some(f) = rough {
         p.series.push(Series::new(
@@ -278,15 +242,7 @@ fn fig7(f: &FigInput) -> Result<Vec<PathBuf>> {
     }
     p.x_range = Some((t0, tmax));
     p.legend = Legend::UpperLeft;
-    files.extend(
-        Figure {
-            width: 1000,
-            panels: vec![p],
-        }
-        .render(&out.join("fig7_s_eta_vs_tau"))?,
-    );
-
-    Ok(files)
+    render_one(p, &out.join("fig7_s_eta_vs_tau"))
 }
 
 /// Fig. 9: peak entrainment height and 2 s_eta vs tau* - tau_c*.
@@ -299,11 +255,9 @@ fn fig9(f: &FigInput) -> Result<Vec<PathBuf>> {
         tag,
         ..
     } = *f;
-    let mut files = Vec::new();
     let pts = |y: &dyn Fn(&AggregateRow) -> Option<f64>,
                x: &dyn Fn(&AggregateRow) -> f64,
                used: bool| points(rows, y, x, used);
-    // Fig. 9
     let mut p = Panel::new(
         format!(
             "Fig. 9: peak entrainment height and 2 s_eta vs excess Shields stress (tau_c* = {tau_c_r:.4}){tag}"
@@ -356,12 +310,5 @@ fn fig9(f: &FigInput) -> Result<Vec<PathBuf>> {
     ));
     p.x_range = Some((0.0, xmax));
     p.legend = Legend::LowerRight;
-    files.extend(
-        Figure {
-            width: 1000,
-            panels: vec![p],
-        }
-        .render(&out.join("fig9_entrainment_vs_excess"))?,
-    );
-    Ok(files)
+    render_one(p, &out.join("fig9_entrainment_vs_excess"))
 }
