@@ -117,34 +117,26 @@ pub(super) fn table3(out_dir: &Path, rows: &[AggregateRow], tag: &str) -> Result
     Ok(files)
 }
 
-/// `table4.csv` and `table4.md`: the fitted constants of eqs. 15 and 18
-/// (linearised, non-linear, roughness) beside the paper's and Wong et al.'s;
-/// `consts` = (tau_c* of eq. 18, Brownlie's tau_c*, Re_p).
-#[allow(clippy::type_complexity)]
-pub(super) fn table4(
-    out_dir: &Path,
-    fits: (
-        Option<&TransportFit>,
-        Option<&TransportFit>,
-        Option<&PowerLawFit>,
-    ),
-    consts: (f64, f64, f64),
-    fit_rows: &[&AggregateRow],
-    tag: &str,
-) -> Result<Vec<PathBuf>> {
-    let mut files = Vec::new();
-    let (lin, nl, rough) = fits;
-    let (tau_c_r, brownlie, re_p) = consts;
+/// One row of Table 4: a fitted constant (value, standard error) from the
+/// linearised (or log-log) and the non-linear fit, the paper's simulation
+/// value and Wong et al.'s experimental one (all dimensionless).
+struct T4 {
+    name: &'static str,
+    lin: Option<(f64, Option<f64>)>,
+    nl: Option<(f64, Option<f64>)>,
+    sim: f64,
+    exp: f64,
+}
+
+/// The four rows of Table 4: a_q, tau_c* (eq. 15), a_eta, b_eta (eq. 18).
+fn table4_rows(
+    lin: Option<&TransportFit>,
+    nl: Option<&TransportFit>,
+    rough: Option<&PowerLawFit>,
+) -> [T4; 4] {
     let (ps_aq, ps_tc, ps_ae, ps_be) = paper::TABLE4_SIM;
     let (ex_aq, ex_tc, ex_ae, ex_be) = paper::TABLE4_EXP;
-    struct T4 {
-        name: &'static str,
-        lin: Option<(f64, Option<f64>)>,
-        nl: Option<(f64, Option<f64>)>,
-        sim: f64,
-        exp: f64,
-    }
-    let t4 = [
+    [
         T4 {
             name: "a_q",
             lin: lin.map(|f| (f.a_q, f.se_a_q)),
@@ -173,7 +165,28 @@ pub(super) fn table4(
             sim: ps_be,
             exp: ex_be,
         },
-    ];
+    ]
+}
+
+/// `table4.csv` and `table4.md`: the fitted constants of eqs. 15 and 18
+/// (linearised, non-linear, roughness) beside the paper's and Wong et al.'s;
+/// `consts` = (tau_c* of eq. 18, Brownlie's tau_c*, Re_p).
+#[allow(clippy::type_complexity)]
+pub(super) fn table4(
+    out_dir: &Path,
+    fits: (
+        Option<&TransportFit>,
+        Option<&TransportFit>,
+        Option<&PowerLawFit>,
+    ),
+    consts: (f64, f64, f64),
+    fit_rows: &[&AggregateRow],
+    tag: &str,
+) -> Result<Vec<PathBuf>> {
+    let mut files = Vec::new();
+    let (lin, nl, rough) = fits;
+    let (tau_c_r, brownlie, re_p) = consts;
+    let t4 = table4_rows(lin, nl, rough);
     let mut csv4 = Vec::new();
     let mut md4 = String::new();
     let _ = writeln!(
