@@ -3,9 +3,13 @@
 //! - [`stats`]: pure statistics on slices (moments, density histograms,
 //!   Gaussian and Laplace fits, goodness of fit, eq. 15 and eq. 18 fits,
 //!   Brownlie).
-//! - [`run`]: reading a run directory ([`RunData`], [`Manifest`]).
-//! - [`single`]: per-run analysis ([`analyze_run`], [`AnalysisParams`],
-//!   [`Summary`]) with the CSVs and Figs. 3a, 5, 6, 8.
+//! - reading a run directory: [`RunData`], [`Manifest`] (in
+//!   [`crate::io::rundir`], re-exported here).
+//! - [`single`]: per-run analysis ([`analyze_run`]): orchestration only;
+//!   computation in [`transport`] (eqs. 12-14), [`surface`] (section 4.2)
+//!   and [`entrainment`] (section 4.3, eq. 19); parameters and results in
+//!   [`summary`] ([`AnalysisParams`], [`Summary`]); output (CSVs and Figs.
+//!   3a, 5, 6, 8) in the private `report`.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
 //! - [`paper`]: the paper's runs, results and the published relations.
 //!
@@ -16,15 +20,18 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod aggregate;
+pub mod entrainment;
 pub mod paper;
 mod plot;
-mod png;
-pub mod run;
+mod report;
 pub mod single;
 pub mod stats;
+pub mod summary;
+pub mod surface;
+pub mod transport;
 
+pub use crate::io::rundir::{is_run_finished, run_status, Manifest, RunData};
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
-pub use run::{is_run_finished, run_status, Manifest, RunData};
 pub use single::{analyze_data, analyze_data_to, analyze_run, AnalysisParams, HeightRef, Summary};
 
 #[cfg(test)]

@@ -1,5 +1,6 @@
-//! Run-directory outputs: `series.csv`, snapshots, manifest (see
-//! `docs/output.md`). Output sinks implement [`OutputSink`].
+//! Run-directory outputs: `series.csv` and snapshots (see
+//! `docs/output.md`). Output sinks implement [`OutputSink`]. The manifest
+//! and the run paths live in [`crate::io::rundir`] (re-exported here).
 
 use crate::config::Precision;
 use crate::engine::state::State;
@@ -7,7 +8,9 @@ use crate::io::npy::{self, Dtype, NpyAppender};
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
+
+pub use crate::io::rundir::{Manifest, RunPaths, Status};
 
 /// Write a file atomically: temporary file, fsync, rename.
 pub fn atomic_write(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
@@ -58,6 +61,74 @@ impl SeriesRow {
             self.contacts
         )
     }
+}
+
+/// Read `series.csv` (the one reader of the format; columns found by their
+/// header names, in any order, each of [`SERIES_HEADER`] required; blank
+/// lines and lines starting with `#` skipped). Errors name the file, the
+/// line and the column.
+pub fn read_series(path: &Path) -> anyhow::Result<Vec<SeriesRow>> {
+    use anyhow::Context;
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    parse_series(&text, &path.display().to_string())
+}
+
+/// [`read_series`] on text; `origin` names the file in errors.
+pub fn parse_series(text: &str, origin: &str) -> anyhow::Result<Vec<SeriesRow>> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty() && !l.starts_with('#'));
+    let (_, head) = lines
+        .next()
+        .ok_or_else(|| anyhow::anyhow!("{origin}: empty, no header line"))?;
+    let head: Vec<&str> = head.split(',').map(str::trim).collect();
+    let mut col = [0usize; 8];
+    for (c, name) in col.iter_mut().zip(SERIES_HEADER.split(',')) {
+        *c = head
+            .iter()
+            .position(|h| *h == name)
+            .ok_or_else(|| anyhow::anyhow!("{origin}: no column `{name}` in the header"))?;
+    }
+    let mut rows = Vec::new();
+    for (i, l) in lines {
+        let f: Vec<&str> = l.split(',').map(str::trim).collect();
+        let num = |k: usize| cell::<f64>(&f, col[k], k, i, origin, "a number");
+        let count = |k: usize| cell::<usize>(&f, col[k], k, i, origin, "a count");
+        rows.push(SeriesRow {
+            time: num(0)?,
+            q: num(1)?,
+            q_star: num(2)?,
+            z_bed: num(3)?,
+            moving: count(4)?,
+            kinetic_energy: num(5)?,
+            max_overlap_d50: num(6)?,
+            contacts: count(7)?,
+        });
+    }
+    Ok(rows)
+}
+
+/// Cell `c` (of column `k` of [`SERIES_HEADER`]) of line index `i`, parsed.
+fn cell<T: std::str::FromStr>(
+    f: &[&str],
+    c: usize,
+    k: usize,
+    i: usize,
+    origin: &str,
+    what: &str,
+) -> anyhow::Result<T> {
+    let name = SERIES_HEADER.split(',').nth(k).unwrap_or("?");
+    let v = f
+        .get(c)
+        .ok_or_else(|| anyhow::anyhow!("{origin}, line {}: no column {name}", i + 1))?;
+    v.parse().map_err(|_| {
+        anyhow::anyhow!(
+            "{origin}, line {}: `{v}` in column {name} is not {what}",
+            i + 1
+        )
+    })
 }
 
 /// Something that receives output frames.
@@ -226,85 +297,6 @@ impl OutputSink for Snapshots {
     }
 }
 
-/// Status of a run, as recorded in the manifest.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Status {
-    Running,
-    Interrupted,
-    Failed,
-    Finished,
-}
-
-/// `manifest.json`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct Manifest {
-    pub program: String,
-    pub version: String,
-    pub git_revision: Option<String>,
-    pub seed: u64,
-    pub threads: usize,
-    pub started: String,
-    pub ended: Option<String>,
-    pub status: Status,
-    pub reason: Option<String>,
-    pub n_particles: usize,
-    /// Nominal d50 (used in q*, tau*), m.
-    pub d50_nominal: f64,
-    /// Realised volume-weighted d50 of the particles, m.
-    pub d50_realised_volume: f64,
-    pub lx: f64,
-    pub ly: f64,
-    pub rho_s: f64,
-    pub rho_f: f64,
-    /// |g|, m/s^2.
-    pub g: f64,
-    pub tau_star: f64,
-    /// Pa.
-    pub tau0: f64,
-    /// m/s.
-    pub u_tau: f64,
-    /// Threshold velocity u_th (eq. 17), m/s.
-    pub u_th: f64,
-    /// t_s, s.
-    pub spinup: f64,
-    /// T, s.
-    pub duration: f64,
-    pub output_interval: f64,
-    pub integrator: String,
-    pub dt: f64,
-    /// Frames written.
-    pub frames: u64,
-    /// Steps done.
-    pub steps: u64,
-    /// Settle time used, s.
-    pub settle_time: Option<f64>,
-    /// Particles fixed by roughening.
-    pub fixed_particles: usize,
-    /// Wall seconds.
-    pub wall_seconds: f64,
-    /// Command line that made the run.
-    pub command: String,
-    /// Where this run's bed came from.
-    pub bed_source: String,
-    /// Set when the run was scaled down from its config (e.g. by
-    /// `bedload sweep --scale-run`); the analysis marks every output with it.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub scale_note: Option<String>,
-}
-
-impl Manifest {
-    pub fn write(&self, dir: &Path) -> std::io::Result<()> {
-        let s = serde_json::to_string_pretty(self).expect("manifest serialises");
-        atomic_write(&dir.join("manifest.json"), s.as_bytes())
-    }
-    pub fn read(dir: &Path) -> std::io::Result<Manifest> {
-        let s = std::fs::read_to_string(dir.join("manifest.json"))?;
-        serde_json::from_str(&s)
-            .map_err(|e| std::io::Error::new(std::io::ErrorKind::InvalidData, e))
-    }
-}
-
 /// The current UTC time as RFC 3339 (no external crate).
 pub fn now_rfc3339() -> String {
     let t = std::time::SystemTime::now()
@@ -339,28 +331,40 @@ pub fn git_revision() -> Option<String> {
     None
 }
 
-/// Paths inside a run directory.
-pub struct RunPaths {
-    pub dir: PathBuf,
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-impl RunPaths {
-    pub fn new(dir: impl Into<PathBuf>) -> Self {
-        RunPaths { dir: dir.into() }
-    }
-    pub fn config(&self) -> PathBuf {
-        self.dir.join("config.toml")
-    }
-    pub fn series(&self) -> PathBuf {
-        self.dir.join("series.csv")
-    }
-    pub fn bed(&self) -> PathBuf {
-        self.dir.join("bed.csv")
-    }
-    pub fn snapshots(&self) -> PathBuf {
-        self.dir.join("snapshots")
-    }
-    pub fn checkpoint(&self) -> PathBuf {
-        self.dir.join("checkpoint.bin")
+    #[test]
+    fn series_round_trip_and_errors() {
+        let r = SeriesRow {
+            time: 0.25,
+            q: 1.5e-6,
+            q_star: 0.0316,
+            z_bed: 0.031,
+            moving: 12,
+            kinetic_energy: 2.0e-5,
+            max_overlap_d50: 0.004,
+            contacts: 900,
+        };
+        let text = format!("{SERIES_HEADER}\n# comment\n{}\n\n", r.csv());
+        let back = parse_series(&text, "s.csv").unwrap();
+        assert_eq!(back, vec![r]);
+        // columns by name, in any order
+        let swapped = "q_star,time,q,z_bed,moving,kinetic_energy,max_overlap_d50,contacts\n0.5,1.0,2e-6,0.03,3,0,0,7\n";
+        let b = parse_series(swapped, "s.csv").unwrap();
+        assert_eq!((b[0].time, b[0].q_star, b[0].contacts), (1.0, 0.5, 7));
+        let e = parse_series("time,q\n", "s.csv").unwrap_err().to_string();
+        assert!(e.contains("s.csv") && e.contains("`q_star`"), "{e}");
+        let bad = format!("{SERIES_HEADER}\n0.1,x,0,0,0,0,0,0\n");
+        let e = parse_series(&bad, "s.csv").unwrap_err().to_string();
+        assert!(
+            e.contains("line 2") && e.contains("`x`") && e.contains("q"),
+            "{e}"
+        );
+        let e = parse_series(&format!("{SERIES_HEADER}\n0.1,0,0,0,1.5,0,0,0\n"), "s.csv")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("moving"), "{e}");
     }
 }

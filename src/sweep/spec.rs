@@ -21,7 +21,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 
-pub use crate::analysis::run::{is_run_finished, run_status};
+pub use crate::io::rundir::{is_run_finished, run_status};
 
 /// Supported `version` of the sweep file format.
 pub const SWEEP_VERSION: u32 = 1;
@@ -133,8 +133,7 @@ impl SweepSpec {
                 name: "paper".into(),
                 base: "paper-3".into(),
                 scale_run: None,
-                runs: crate::analysis::paper::TABLE2
-                    .iter()
+                runs: crate::analysis::paper::table2()
                     .map(|r| SweepRun {
                         label: r.run.into(),
                         base: Some(format!("paper-{}", r.run)),
