@@ -360,6 +360,27 @@ set = { "flow.tau_star" = 0.15 }
         std::fs::read(sw.join("lo/series.csv")).unwrap(),
         series_before
     );
+
+    // other options: the finished runs are kept but marked STALE in the
+    // tables and the final lines; --force redoes them with the new options
+    let mut other: Vec<&str> = args.to_vec();
+    other.extend(["--set", "flow.a_u=4.0"]);
+    let (code, out, err) = bedload(&other, d);
+    assert_eq!(code, 0, "{err}\n{out}");
+    assert_eq!(outcomes(&sw), ["hi:kept", "lo:kept"], "{err}");
+    let t3 = std::fs::read_to_string(sw.join("table3.md")).unwrap();
+    assert!(t3.contains("STALE: hi, lo"), "{t3}");
+    assert!(out.contains("warning: runs hi, lo were kept"), "{out}");
+    assert!(err.contains("DIFFERENT config"), "{err}");
+    other.push("--force");
+    let (code, out, err) = bedload(&other, d);
+    assert_eq!(code, 0, "{err}\n{out}");
+    assert_eq!(outcomes(&sw), ["hi:redone", "lo:redone"], "{err}");
+    assert!(!std::fs::read_to_string(sw.join("table3.md"))
+        .unwrap()
+        .contains("STALE"));
+    let cfg = std::fs::read_to_string(sw.join("lo/config.toml")).unwrap();
+    assert!(cfg.contains("a_u = 4.0"), "{cfg}");
 }
 
 #[test]

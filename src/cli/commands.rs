@@ -278,6 +278,13 @@ pub struct SweepArgs {
     /// Print the plan (what would run, which bed each uses) and stop
     #[arg(long)]
     dry_run: bool,
+    /// Redo the finished runs made with other options than the sweep asks
+    /// for now (by default they are kept, and marked STALE in the tables)
+    #[arg(long)]
+    force: bool,
+    /// Redo every run, finished or not
+    #[arg(long, conflicts_with = "force")]
+    redo_all: bool,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
@@ -324,7 +331,7 @@ impl SweepObserver for SweepPrinter {
     fn run_started(&self, i: usize, t: &Task, outcome: &RunOutcome, threads: usize) {
         let tag = self.tag(i, t);
         if *outcome == RunOutcome::Kept {
-            eprintln!("{tag} already finished, not redone; analysing");
+            super::progress::eline(&format!("{tag} already finished, not redone; analysing"));
             return;
         }
         let how = if *outcome == RunOutcome::Resumed {
@@ -332,27 +339,27 @@ impl SweepObserver for SweepPrinter {
         } else {
             "started"
         };
-        eprintln!(
+        super::progress::eline(&format!(
             "{tag} {how} (N = {}, tau* = {:.4}, {threads} thread{}) -> {}",
             t.cfg.particles.n,
             t.cfg.tau_star(),
             if threads == 1 { "" } else { "s" },
             t.dir.display()
-        );
+        ));
     }
     fn run_note(&self, i: usize, t: &Task, msg: &str) {
-        eprintln!("{}   {msg}", self.tag(i, t));
+        super::progress::eline(&format!("{}   {msg}", self.tag(i, t)));
     }
     fn run_finished(&self, i: usize, t: &Task, r: &run::RunSummary) {
-        eprintln!(
+        super::progress::eline(&format!(
             "{} run finished in {:.1} s wall: q* (t >= t_s) = {:.4}",
             self.tag(i, t),
             r.wall_seconds,
             r.q_star_mean
-        );
+        ));
     }
     fn run_analysed(&self, i: usize, t: &Task, s: &Summary, wall: f64) {
-        eprintln!(
+        super::progress::eline(&format!(
             "{} analysed: q*_T = {:.4}, s_eta/d50 = {}, {} entrainment events ({wall:.1} s wall in all){}",
             self.tag(i, t),
             s.transport.q_star_mean,
@@ -361,13 +368,13 @@ impl SweepObserver for SweepPrinter {
                 .map_or("n/a".into(), |x| format!("{x:.3}")),
             s.entrainment.events,
             if s.scale_note.is_some() { " [SCALED]" } else { "" }
-        );
+        ));
     }
     fn run_interrupted(&self, i: usize, t: &Task) {
-        eprintln!("{} interrupted", self.tag(i, t));
+        super::progress::eline(&format!("{} interrupted", self.tag(i, t)));
     }
     fn run_failed(&self, i: usize, t: &Task, e: &str) {
-        eprintln!("{} FAILED: {e}", self.tag(i, t));
+        super::progress::eline(&format!("{} FAILED: {e}", self.tag(i, t)));
     }
 }
 
@@ -378,10 +385,10 @@ fn print_plan(tasks: &[Task]) {
         let what = match t.state {
             PlanState::Kept => "finished, kept",
             PlanState::KeptDifferentConfig => {
-                "finished with a DIFFERENT config, kept (delete the directory to redo it)"
+                "finished with a DIFFERENT config, kept and marked STALE (--force redoes it)"
             }
             PlanState::Resume => "unfinished: continues from its checkpoint",
-            PlanState::Redo => "unfinished: redone from scratch",
+            PlanState::Redo => "redone from scratch",
             PlanState::New => "to run",
         };
         eprintln!(
@@ -437,6 +444,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         sweep_dir: &sweep_dir,
         scale,
         set: &a.set,
+        redo: if a.redo_all {
+            sweep::Redo::All
+        } else if a.force {
+            sweep::Redo::Stale
+        } else {
+            sweep::Redo::Nothing
+        },
     })?;
     // every check a run makes before it starts, now rather than hours in
     for t in tasks.iter().filter(|t| !t.finished) {

@@ -4,7 +4,7 @@ use crate::config::Config;
 use crate::engine::stage::{Stage, StageTimes};
 use crate::engine::state::State;
 use crate::error::RunError;
-use crate::io::output::Manifest;
+use crate::io::output::{read_series, Manifest};
 use std::path::Path;
 
 /// What a finished run reports.
@@ -111,15 +111,11 @@ pub(crate) fn summary_of_finished(
     }
     st.step = manifest.steps;
     st.frames = manifest.frames;
-    if let Ok(text) = std::fs::read_to_string(dir.join("series.csv")) {
-        if let Some(z) = text
-            .lines()
-            .last()
-            .and_then(|l| l.split(',').nth(3))
-            .and_then(|z| z.parse().ok())
-        {
-            st.tracker.z_bed = z;
-        }
+    if let Some(last) = read_series(&dir.join("series.csv"))
+        .ok()
+        .and_then(|rows| rows.last().cloned())
+    {
+        st.tracker.z_bed = last.z_bed;
     }
     let mut s = summarize(cfg, dir, &st, manifest, StageTimes::default(), 0, 0)?;
     s.already_finished = true;
@@ -135,18 +131,10 @@ pub(crate) fn summarize(
     builds: u64,
     session_steps: u64,
 ) -> Result<RunSummary, RunError> {
-    let text = std::fs::read_to_string(dir.join("series.csv"))
-        .map_err(|e| RunError::io(dir.join("series.csv"), e))?;
-    let mut qs = vec![];
-    let mut moving = vec![];
-    for line in text.lines().skip(1) {
-        let f: Vec<&str> = line.split(',').collect();
-        let t: f64 = f[0].parse().unwrap_or(f64::NAN);
-        if t + 1e-9 >= cfg.time.spinup {
-            qs.push(f[2].parse::<f64>().unwrap_or(f64::NAN));
-            moving.push(f[4].parse::<f64>().unwrap_or(f64::NAN));
-        }
-    }
+    let rows = read_series(&dir.join("series.csv"))
+        .map_err(|e| RunError::from(crate::error::InputError::Other(format!("{e:#}"))))?;
+    let window = rows.iter().filter(|r| r.time + 1e-9 >= cfg.time.spinup);
+    let (qs, moving): (Vec<f64>, Vec<f64>) = window.map(|r| (r.q_star, r.moving as f64)).unzip();
     let mean = |v: &[f64]| {
         if v.is_empty() {
             f64::NAN

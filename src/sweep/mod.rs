@@ -12,7 +12,7 @@ pub mod plan;
 pub mod schedule;
 pub mod spec;
 
-pub use plan::{plan_tasks, PlanInput, PlanState, Task};
+pub use plan::{plan_tasks, PlanInput, PlanState, Redo, Task};
 pub use schedule::{
     run_sweep, RunOutcome, ScheduleOptions, SilentSweep, SweepObserver, SweepRecord, SweepReport,
 };

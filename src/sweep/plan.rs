@@ -83,6 +83,23 @@ pub struct PlanInput<'a> {
     pub scale: Option<f64>,
     /// Overrides of every run (`key=value`; a run's own `set` wins).
     pub set: &'a [String],
+    /// Which finished runs are redone.
+    pub redo: Redo,
+}
+
+/// Which finished runs a sweep redoes (unfinished ones always continue or
+/// start again).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Redo {
+    /// None: a finished run is kept, even one made with other options
+    /// (then marked in the tables and the final lines).
+    #[default]
+    Nothing,
+    /// Those made with other options than the sweep now asks for
+    /// (`--force`).
+    Stale,
+    /// Every run (`--redo-all`).
+    All,
 }
 
 /// The parts of a config that decide its settled bed.
@@ -155,6 +172,19 @@ fn resolve_base(base: &str, spec_dir: &Path) -> String {
 /// what can be resumed. Errors (a bad key or value of a run) name the run.
 pub fn plan_tasks(p: &PlanInput) -> Result<Vec<Task>> {
     let (mut tasks, mut loaded) = load_tasks(p)?;
+    // finished runs to redo: from scratch, from a new bed
+    let mut forced = vec![false; tasks.len()];
+    for (t, f) in tasks.iter_mut().zip(forced.iter_mut()) {
+        *f = t.finished
+            && match p.redo {
+                Redo::Nothing => false,
+                Redo::Stale => !same_config(&t.dir, &t.cfg),
+                Redo::All => true,
+            };
+        if *f {
+            t.finished = false;
+        }
+    }
     // The paper runs every stress on one bed: runs whose bed would be the
     // same (same particles, box, seed, settling) share the first one's.
     let mut owner: BTreeMap<String, usize> = BTreeMap::new();
@@ -179,6 +209,7 @@ pub fn plan_tasks(p: &PlanInput) -> Result<Vec<Task>> {
                 let c = &tasks[i].cfg;
                 let own = tasks[i].dir.join("bed.csv");
                 if tasks[i].finished
+                    || forced[i]
                     || !(c.particles.bed.is_empty() && c.particles.initial.is_empty())
                     || csv_rows(&own) != Some(c.particles.n)
                 {
@@ -193,8 +224,9 @@ pub fn plan_tasks(p: &PlanInput) -> Result<Vec<Task>> {
         tasks[i].cfg = Config::load(base, ov)
             .map_err(|e| input(format!("sweep run `{}`: {e}", tasks[i].label)))?;
     }
-    for t in tasks.iter_mut() {
+    for (t, &f) in tasks.iter_mut().zip(&forced) {
         t.resumable = !t.finished
+            && !f
             && t.dir.join(crate::io::checkpoint::FILE).is_file()
             && same_config(&t.dir, &t.cfg);
         t.state = if t.finished {

@@ -17,7 +17,7 @@ use crate::engine::state::Phase;
 use crate::error::RunError;
 use crate::io::output::atomic_write;
 use crate::protocol::run::{self, Observer, RunOptions, RunSummary};
-use crate::sweep::plan::Task;
+use crate::sweep::plan::{PlanState, Task};
 use crate::sweep::spec::SweepSpec;
 
 /// What the sweep did with one run in this invocation.
@@ -252,6 +252,11 @@ pub fn run_sweep(
                 sweep_dir,
                 &analysis::AggregateOptions {
                     figures: opts.params.figures,
+                    stale: tasks
+                        .iter()
+                        .filter(|t| t.state == PlanState::KeptDifferentConfig)
+                        .map(|t| t.label.clone())
+                        .collect(),
                     ..Default::default()
                 },
             )

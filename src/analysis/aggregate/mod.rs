@@ -27,6 +27,9 @@ pub struct AggregateOptions {
     pub tau_c_roughness: Option<f64>,
     /// Write the figures (default true).
     pub figures: bool,
+    /// Labels of runs kept from an earlier sweep made with other options:
+    /// the tables, figures and warnings say so.
+    pub stale: Vec<String>,
 }
 
 impl Default for AggregateOptions {
@@ -35,6 +38,7 @@ impl Default for AggregateOptions {
             fit_exclude: vec!["3a".into(), "3b".into()],
             tau_c_roughness: None,
             figures: true,
+            stale: Vec::new(),
         }
     }
 }
@@ -152,11 +156,22 @@ pub fn aggregate_with(
             }
         }
     }
-    let tag = if notes.is_empty() {
+    let mut tag = if notes.is_empty() {
         String::new()
     } else {
         format!(" [SCALED: {}]", notes.join("; "))
     };
+    if !opts.stale.is_empty() {
+        let w = format!(
+            "runs {} were kept from an earlier sweep made with other options (their config.toml differs from what the sweep asks for now); `bedload sweep ... --force` redoes them",
+            opts.stale.join(", ")
+        );
+        tag.push_str(&format!(
+            " [STALE: {} from other options]",
+            opts.stale.join(", ")
+        ));
+        warnings.push(w);
+    }
     let rows: Vec<AggregateRow> = summaries
         .iter()
         .map(|(l, s)| AggregateRow {
