@@ -213,12 +213,6 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         {
             const CHUNK: usize = kernel::MAX_CHUNK;
             let (path, law) = (self.kernel, HmParams { mu, no_attraction });
-            let p = kernel::Particles {
-                pos: k.pos,
-                vel: k.vel,
-                omega: k.omega,
-                radius: k.radius,
-            };
             let chunks = self
                 .nl
                 .pairs
@@ -232,7 +226,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     out,
                     hist,
                 };
-                kernel::pairs_hertz_mindlin(path, law, &p, c, mode)
+                kernel::pairs_hertz_mindlin(path, law, k, c, mode)
             };
             return match mode {
                 SpringMode::Verlet(_) => chunks

@@ -19,7 +19,7 @@
 //! `tests/engine.rs` forces each path and compares the bits, and the golden
 //! hashes are those of the scalar kernel.
 
-use crate::engine::forces::{PairOut, Rk4Hist, SpringMode};
+use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
 use crate::engine::neighbor::Pair;
 use glam::DVec3;
 
@@ -105,14 +105,6 @@ pub struct HmParams {
     pub no_attraction: bool,
 }
 
-/// What the kernel reads of the particles.
-pub(crate) struct Particles<'a> {
-    pub pos: &'a [DVec3],
-    pub vel: &'a [DVec3],
-    pub omega: &'a [DVec3],
-    pub radius: &'a [f64],
-}
-
 /// Outputs of a chunk of pairs.
 pub(crate) struct Chunk<'a> {
     pub pairs: &'a [Pair],
@@ -127,7 +119,7 @@ pub(crate) struct Chunk<'a> {
 pub(crate) fn pairs_hertz_mindlin(
     path: KernelPath,
     law: HmParams,
-    p: &Particles,
+    p: &Kinematics,
     c: Chunk,
     mode: SpringMode,
 ) -> (usize, f64) {
@@ -144,13 +136,13 @@ pub(crate) fn pairs_hertz_mindlin(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn run_avx512(law: HmParams, p: &Particles, c: Chunk, mode: SpringMode) -> (usize, f64) {
+unsafe fn run_avx512(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
     run_lanes::<8>(law, p, c, mode)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_avx2(law: HmParams, p: &Particles, c: Chunk, mode: SpringMode) -> (usize, f64) {
+unsafe fn run_avx2(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
     run_lanes::<4>(law, p, c, mode)
 }
 
@@ -207,7 +199,7 @@ impl<const L: usize> Batch<L> {
     /// once against the arrays' lengths, so the lane loops run unchecked and
     /// vectorise, with gather instructions where the CPU has them).
     #[inline(always)]
-    fn load(&mut self, idx: &[usize; L], c: &Chunk, p: &Particles, rk: bool) {
+    fn load(&mut self, idx: &[usize; L], c: &Chunk, p: &Kinematics, rk: bool) {
         let n = p.pos.len();
         let ok = p.vel.len() == n && p.omega.len() == n && p.radius.len() == n;
         let ti: [usize; L] = std::array::from_fn(|l| c.pairs[idx[l]].i as usize);
@@ -368,7 +360,7 @@ pub(crate) const MAX_CHUNK: usize = 1024;
 #[inline(always)]
 fn run_lanes<const L: usize>(
     law: HmParams,
-    p: &Particles,
+    p: &Kinematics,
     c: Chunk,
     mode: SpringMode,
 ) -> (usize, f64) {
