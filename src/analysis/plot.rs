@@ -9,6 +9,7 @@ use std::sync::OnceLock;
 use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 use plotters::style::FontStyle;
 
 static FONT_OK: OnceLock<bool> = OnceLock::new();
@@ -100,6 +101,8 @@ pub(crate) enum Legend {
 pub(crate) struct Panel {
     pub height: u32,
     pub title: String,
+    /// A note under the title in smaller type (e.g. the SCALED mark).
+    pub note: Option<String>,
     pub x_label: String,
     pub y_label: String,
     pub x_range: Option<(f64, f64)>,
@@ -109,6 +112,13 @@ pub(crate) struct Panel {
 }
 
 impl Panel {
+    /// Set the note line from a title tag such as " [SCALED: ...]" (none
+    /// when the tag is blank).
+    pub fn set_note(&mut self, tag: &str) {
+        let t = tag.trim();
+        self.note = (!t.is_empty()).then(|| t.to_string());
+    }
+
     pub fn new(
         title: impl Into<String>,
         x_label: impl Into<String>,
@@ -117,6 +127,7 @@ impl Panel {
         Panel {
             height: 600,
             title: title.into(),
+            note: None,
             x_label: x_label.into(),
             y_label: y_label.into(),
             x_range: None,
@@ -192,17 +203,368 @@ fn ranges(p: &Panel) -> ((f64, f64), (f64, f64)) {
     )
 }
 
+/// Outer margin of a panel (pixels).
+const MARGIN: i32 = 12;
+/// Space for the x and y tick labels and descriptions (pixels).
+const X_LABEL_AREA: i32 = 50;
+const Y_LABEL_AREA: i32 = 80;
+/// Normal title size, the size of the note (subtitle) lines and the legend
+/// font (pixels).
+const TITLE_SIZE: f64 = 20.0;
+const NOTE_SIZE: f64 = 13.0;
+const LEGEND_SIZE: f64 = 14.0;
+/// Legend geometry (pixels): row height, inner padding, marker width, the
+/// gap between a marker and its label, the inset from the plot frame, and
+/// the clearance kept between the legend and any drawn datum.
+const ROW_H: i32 = 20;
+const PAD: i32 = 8;
+const MARK_W: i32 = 20;
+const MARK_GAP: i32 = 8;
+const INSET: i32 = 8;
+const CLEAR: i32 = 4;
+/// Gap between two legend entries side by side in a band.
+const ENTRY_GAP: i32 = 24;
+
+fn text_size(text: &str, size: f64) -> (i32, i32) {
+    let (w, h) = ("sans-serif", size).into_font().box_size(text).unwrap_or((
+        (0.6 * size * text.chars().count() as f64) as u32,
+        size as u32,
+    ));
+    (w as i32, h as i32)
+}
+
+/// Height taken by `titled` for one line of text of `size`.
+fn titled_height(text: &str, size: f64) -> i32 {
+    let h = text_size(text, size).1;
+    h + 2 * (h / 2).min(5)
+}
+
+/// The title size: normal unless the title alone is wider than the panel.
+fn title_size(title: &str, width: i32) -> f64 {
+    let w = text_size(title, TITLE_SIZE).0.max(1) as f64;
+    let avail = (width - 2 * MARGIN - 12) as f64;
+    (TITLE_SIZE * (avail / w).min(1.0)).max(12.0).floor()
+}
+
+/// The note split into lines that fit `width` at [`NOTE_SIZE`].
+fn wrap(note: &str, width: i32) -> Vec<String> {
+    let avail = width - 2 * MARGIN - 12;
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for w in note.split_whitespace() {
+        let cand = if cur.is_empty() {
+            w.to_string()
+        } else {
+            format!("{cur} {w}")
+        };
+        if !cur.is_empty() && text_size(&cand, NOTE_SIZE).0 > avail {
+            lines.push(std::mem::replace(&mut cur, w.to_string()));
+        } else {
+            cur = cand;
+        }
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+/// Whether a series has anything to draw.
+fn has_data(k: &Kind) -> bool {
+    match k {
+        Kind::Line(v) | Kind::Dashed(v) | Kind::Points(v) => v.iter().any(finite),
+        Kind::ErrorBars(v) => v
+            .iter()
+            .any(|q| q.0.is_finite() && q.1.is_finite() && q.2.is_finite()),
+        Kind::Circles(v) => v.iter().any(|q| finite(&(q.0, q.1)) && q.2.is_finite()),
+        Kind::VLine(x) => x.is_finite(),
+    }
+}
+
+/// One legend entry: label, colour, dashed, point marker.
+struct Entry {
+    label: String,
+    color: RGBColor,
+    dashed: bool,
+    point: bool,
+    text_w: i32,
+}
+
+/// Legend entries of the labelled series that have data (an empty series
+/// gets no entry).
+fn entries(p: &Panel) -> Vec<Entry> {
+    p.series
+        .iter()
+        .filter(|s| has_data(&s.kind))
+        .filter_map(|s| {
+            s.label.as_ref().map(|l| Entry {
+                label: l.clone(),
+                color: s.color,
+                dashed: matches!(s.kind, Kind::Dashed(_) | Kind::VLine(_)),
+                point: matches!(s.kind, Kind::Points(_) | Kind::Circles(_)),
+                text_w: text_size(l, LEGEND_SIZE).0,
+            })
+        })
+        .collect()
+}
+
+/// A rectangle in pixels (x0, y0, x1, y1).
+type Rect = (i32, i32, i32, i32);
+
+/// Where a legend goes once the data are known.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Placement {
+    Nowhere,
+    /// Inside the plot frame, in a corner (0 upper left, 1 upper right,
+    /// 2 lower right, 3 lower left) that no datum lies under.
+    Corner(usize),
+    /// In a band of `rows` rows between the title and the plot frame.
+    Band {
+        rows: i32,
+    },
+}
+
+/// The layout of a panel of `width` x `height` pixels (before any band).
+struct Layout {
+    title_size: f64,
+    note: Vec<String>,
+    placement: Placement,
+}
+
+/// Linear map from data to pixels for a plot frame.
+struct Map {
+    frame: Rect,
+    x: (f64, f64),
+    y: (f64, f64),
+}
+
+impl Map {
+    fn px(&self, q: (f64, f64)) -> (f64, f64) {
+        let (fx0, fy0, fx1, fy1) = self.frame;
+        (
+            fx0 as f64 + (q.0 - self.x.0) / (self.x.1 - self.x.0) * (fx1 - fx0) as f64,
+            fy1 as f64 - (q.1 - self.y.0) / (self.y.1 - self.y.0) * (fy1 - fy0) as f64,
+        )
+    }
+}
+
+/// Pixel samples (x, y, half-size) of everything a panel draws.
+fn samples(p: &Panel, m: &Map) -> Vec<(f64, f64, f64)> {
+    let mut out = Vec::new();
+    let seg = |a: (f64, f64), b: (f64, f64), out: &mut Vec<(f64, f64, f64)>| {
+        let n = ((b.0 - a.0).hypot(b.1 - a.1) / 2.0).ceil().clamp(1.0, 1e5) as usize;
+        for i in 0..=n {
+            let t = i as f64 / n as f64;
+            out.push((a.0 + t * (b.0 - a.0), a.1 + t * (b.1 - a.1), 1.5));
+        }
+    };
+    let px_per_x = (m.frame.2 - m.frame.0) as f64 / (m.x.1 - m.x.0);
+    for s in &p.series {
+        match &s.kind {
+            Kind::Line(v) | Kind::Dashed(v) => {
+                let pts: Vec<(f64, f64)> =
+                    v.iter().copied().filter(finite).map(|q| m.px(q)).collect();
+                for w in pts.windows(2) {
+                    seg(w[0], w[1], &mut out);
+                }
+                if pts.len() == 1 {
+                    out.push((pts[0].0, pts[0].1, 1.5));
+                }
+            }
+            Kind::Points(v) => {
+                out.extend(v.iter().copied().filter(finite).map(|q| {
+                    let (x, y) = m.px(q);
+                    (x, y, 5.0)
+                }));
+            }
+            Kind::ErrorBars(v) => {
+                for &(x, a, b) in v {
+                    if x.is_finite() && a.is_finite() && b.is_finite() {
+                        seg(m.px((x, a)), m.px((x, b)), &mut out);
+                    }
+                }
+            }
+            Kind::Circles(v) => {
+                out.extend(v.iter().map(|&(x, y, r)| {
+                    let (a, b) = m.px((x, y));
+                    (a, b, (r * px_per_x).round().max(1.0))
+                }));
+            }
+            Kind::VLine(x) => seg(m.px((*x, m.y.0)), m.px((*x, m.y.1)), &mut out),
+        }
+    }
+    out
+}
+
+/// Size (w, h) of a boxed legend of `es`.
+fn box_size(es: &[Entry]) -> (i32, i32) {
+    let tw = es.iter().map(|e| e.text_w).max().unwrap_or(0);
+    (
+        2 * PAD + MARK_W + MARK_GAP + tw,
+        2 * (PAD - 2) + ROW_H * es.len() as i32,
+    )
+}
+
+/// The legend box in corner `c` of `frame`.
+fn corner_rect(frame: Rect, c: usize, (w, h): (i32, i32)) -> Rect {
+    let (fx0, fy0, fx1, fy1) = frame;
+    let x = if c == 0 || c == 3 {
+        fx0 + INSET
+    } else {
+        fx1 - INSET - w
+    };
+    let y = if c <= 1 { fy0 + INSET } else { fy1 - INSET - h };
+    (x, y, x + w, y + h)
+}
+
+/// Band rows: entries laid out left to right, wrapped at `avail` pixels.
+fn band_rows(es: &[Entry], avail: i32) -> Vec<Vec<usize>> {
+    let mut rows: Vec<Vec<usize>> = Vec::new();
+    let mut w = 0;
+    for (i, e) in es.iter().enumerate() {
+        let ew = MARK_W + MARK_GAP + e.text_w;
+        match rows.last_mut() {
+            Some(r) if w + ENTRY_GAP + ew <= avail => {
+                r.push(i);
+                w += ENTRY_GAP + ew;
+            }
+            _ => {
+                rows.push(vec![i]);
+                w = ew;
+            }
+        }
+    }
+    rows
+}
+
+fn band_height(rows: i32) -> i32 {
+    if rows == 0 {
+        0
+    } else {
+        ROW_H * rows + 8
+    }
+}
+
+/// Lay a panel out: title, note lines, and a legend that hides no datum
+/// (the preferred corner, else any free corner, else a band above the
+/// plot frame).
+fn layout(p: &Panel, width: i32, height: i32) -> Layout {
+    let ts = title_size(&p.title, width);
+    let note = p
+        .note
+        .as_deref()
+        .map(|n| wrap(n, width))
+        .unwrap_or_default();
+    let mut top = MARGIN + titled_height(&p.title, ts);
+    for l in &note {
+        top += titled_height(l, NOTE_SIZE);
+    }
+    let es = entries(p);
+    let pref = match p.legend {
+        Legend::UpperLeft => Some(0),
+        Legend::UpperRight => Some(1),
+        Legend::LowerRight => Some(2),
+        Legend::None => None,
+    };
+    let placement = match pref {
+        None => Placement::Nowhere,
+        Some(_) if es.is_empty() => Placement::Nowhere,
+        Some(c0) => {
+            let ((x0, x1), (y0, y1)) = ranges(p);
+            let frame = (
+                MARGIN + Y_LABEL_AREA,
+                top,
+                width - MARGIN,
+                height - MARGIN - X_LABEL_AREA,
+            );
+            let m = Map {
+                frame,
+                x: (x0, x1),
+                y: (y0, y1),
+            };
+            let pts = samples(p, &m);
+            let size = box_size(&es);
+            let free = |c: usize| {
+                let (a, b, cc, d) = corner_rect(frame, c, size);
+                let fits = a >= frame.0 && cc <= frame.2 && b >= frame.1 && d <= frame.3;
+                fits && !pts.iter().any(|&(x, y, r)| {
+                    let r = r + CLEAR as f64;
+                    x + r >= a as f64
+                        && x - r <= cc as f64
+                        && y + r >= b as f64
+                        && y - r <= d as f64
+                })
+            };
+            match [c0, 0, 1, 2, 3].into_iter().find(|&c| free(c)) {
+                Some(c) => Placement::Corner(c),
+                None => Placement::Band {
+                    rows: band_rows(&es, width - 2 * MARGIN - Y_LABEL_AREA).len() as i32,
+                },
+            }
+        }
+    };
+    Layout {
+        title_size: ts,
+        note,
+        placement,
+    }
+}
+
+/// Extra height a panel needs for a legend band above its plot frame.
+fn extra_height(p: &Panel, width: u32) -> u32 {
+    match layout(p, width as i32, p.height as i32).placement {
+        Placement::Band { rows } => band_height(rows) as u32,
+        _ => 0,
+    }
+}
+
+/// Draw one legend entry with its marker starting at (x, y) (row centre).
+fn draw_entry<DB: DrawingBackend>(
+    a: &DrawingArea<DB, Shift>,
+    e: &Entry,
+    x: i32,
+    y: i32,
+) -> Result<()> {
+    let c = e.color;
+    let (seg, dot): (ShapeStyle, ShapeStyle) = if e.point {
+        (c.mix(0.0).into(), c.filled())
+    } else {
+        (c.stroke_width(2), c.mix(0.0).filled())
+    };
+    let gap = if e.dashed { 3 } else { 0 };
+    pe(a.draw(&PathElement::new(vec![(x, y), (x + 10 - gap, y)], seg)))?;
+    pe(a.draw(&PathElement::new(vec![(x + 10 + gap, y), (x + 20, y)], seg)))?;
+    pe(a.draw(&Circle::new((x + 10, y), 5, dot)))?;
+    let style = TextStyle::from(("sans-serif", LEGEND_SIZE).into_font())
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Left, VPos::Center));
+    pe(a.draw_text(&e.label, &style, (x + MARK_W + MARK_GAP, y)))?;
+    Ok(())
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()> {
     let ((x0, x1), (y0, y1)) = ranges(p);
-    // Shrink long titles (e.g. with a SCALED note) to fit the panel width.
-    let width = area.dim_in_pixel().0 as f64;
-    let chars = p.title.chars().count().max(1) as f64;
-    let title_size = (20.0f64).min((width - 24.0) / (0.56 * chars)).max(9.0);
-    let mut chart = pe(ChartBuilder::on(area)
-        .caption(&p.title, ("sans-serif", title_size))
-        .margin(12)
-        .x_label_area_size(50)
-        .y_label_area_size(80)
+    let (w, h) = area.dim_in_pixel();
+    let band = match layout(p, w as i32, p.height as i32).placement {
+        Placement::Band { rows } => band_height(rows),
+        _ => 0,
+    };
+    let lay = layout(p, w as i32, h as i32 - band);
+    let mut rest = pe(area
+        .margin(MARGIN, MARGIN, MARGIN, MARGIN)
+        .titled(&p.title, ("sans-serif", lay.title_size)))?;
+    for l in &lay.note {
+        rest = pe(rest.titled(l, ("sans-serif", NOTE_SIZE).into_font().color(&BLACK)))?;
+    }
+    let (band_area, plot_area) = if band > 0 {
+        let (b, r) = rest.split_vertically(band);
+        (Some(b), r)
+    } else {
+        (None, rest)
+    };
+    let mut chart = pe(ChartBuilder::on(&plot_area)
+        .x_label_area_size(X_LABEL_AREA)
+        .y_label_area_size(Y_LABEL_AREA)
         .build_cartesian_2d(x0..x1, y0..y1))?;
     pe(chart
         .configure_mesh()
@@ -216,79 +578,88 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
         let (xr, _) = chart.plotting_area().get_pixel_range();
         (xr.end - xr.start) as f64 / (x1 - x0)
     };
-    let mut any_label = false;
     for s in &p.series {
         let c = s.color;
-        let anno = match &s.kind {
-            Kind::Line(v) => Some(pe(chart.draw_series(LineSeries::new(
-                v.iter().copied().filter(finite),
-                c.stroke_width(2),
-            )))?),
+        match &s.kind {
+            Kind::Line(v) => {
+                pe(chart.draw_series(LineSeries::new(
+                    v.iter().copied().filter(finite),
+                    c.stroke_width(2),
+                )))?;
+            }
             Kind::Dashed(v) => {
                 let pts: Vec<(f64, f64)> = v.iter().copied().filter(finite).collect();
-                Some(pe(chart.draw_series(DashedLineSeries::new(
-                    pts,
-                    8,
-                    5,
-                    c.stroke_width(2),
-                )))?)
+                pe(chart.draw_series(DashedLineSeries::new(pts, 8, 5, c.stroke_width(2))))?;
             }
-            Kind::Points(v) => Some(pe(chart.draw_series(
-                v.iter()
-                    .copied()
-                    .filter(finite)
-                    .map(|q| Circle::new(q, 5, c.filled())),
-            ))?),
-            Kind::ErrorBars(v) => Some(pe(chart.draw_series(
-                v.iter()
-                    .filter(|q| q.0.is_finite() && q.1.is_finite() && q.2.is_finite())
-                    .map(|&(x, a, b)| PathElement::new(vec![(x, a), (x, b)], c.stroke_width(1))),
-            ))?),
-            Kind::Circles(v) => Some(pe(chart.draw_series(v.iter().map(|&(x, y, r)| {
-                let rp = ((r * px_per_x).round() as i32).max(1);
-                EmptyElement::at((x, y))
-                    + Circle::new((0, 0), rp, c.mix(0.75).filled())
-                    + Circle::new((0, 0), rp, BLACK.mix(0.6).stroke_width(1))
-            })))?),
-            Kind::VLine(x) => Some(pe(chart.draw_series(DashedLineSeries::new(
-                vec![(*x, y0), (*x, y1)],
-                6,
-                6,
-                c.stroke_width(2),
-            )))?),
-        };
-        if let (Some(a), Some(l)) = (anno, &s.label) {
-            any_label = true;
-            let dashed = matches!(s.kind, Kind::Dashed(_) | Kind::VLine(_));
-            let point = matches!(s.kind, Kind::Points(_) | Kind::Circles(_));
-            let (seg, dot): (ShapeStyle, ShapeStyle) = if point {
-                (c.mix(0.0).into(), c.filled())
-            } else {
-                (c.stroke_width(2), c.mix(0.0).filled())
-            };
-            let gap = if dashed { 3 } else { 0 };
-            a.label(l.as_str()).legend(move |(x, y)| {
-                EmptyElement::at((x, y))
-                    + PathElement::new(vec![(0, 0), (10 - gap, 0)], seg)
-                    + PathElement::new(vec![(10 + gap, 0), (20, 0)], seg)
-                    + Circle::new((10, 0), 5, dot)
-            });
+            Kind::Points(v) => {
+                pe(chart.draw_series(
+                    v.iter()
+                        .copied()
+                        .filter(finite)
+                        .map(|q| Circle::new(q, 5, c.filled())),
+                ))?;
+            }
+            Kind::ErrorBars(v) => {
+                pe(chart.draw_series(
+                    v.iter()
+                        .filter(|q| q.0.is_finite() && q.1.is_finite() && q.2.is_finite())
+                        .map(|&(x, a, b)| {
+                            PathElement::new(vec![(x, a), (x, b)], c.stroke_width(1))
+                        }),
+                ))?;
+            }
+            Kind::Circles(v) => {
+                pe(chart.draw_series(v.iter().map(|&(x, y, r)| {
+                    let rp = ((r * px_per_x).round() as i32).max(1);
+                    EmptyElement::at((x, y))
+                        + Circle::new((0, 0), rp, c.mix(0.75).filled())
+                        + Circle::new((0, 0), rp, BLACK.mix(0.6).stroke_width(1))
+                })))?;
+            }
+            Kind::VLine(x) => {
+                pe(chart.draw_series(DashedLineSeries::new(
+                    vec![(*x, y0), (*x, y1)],
+                    6,
+                    6,
+                    c.stroke_width(2),
+                )))?;
+            }
         }
     }
-    let pos = match p.legend {
-        Legend::UpperLeft => Some(SeriesLabelPosition::UpperLeft),
-        Legend::UpperRight => Some(SeriesLabelPosition::UpperRight),
-        Legend::LowerRight => Some(SeriesLabelPosition::LowerRight),
-        Legend::None => None,
-    };
-    if let (true, Some(pos)) = (any_label, pos) {
-        pe(chart
-            .configure_series_labels()
-            .position(pos)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 14))
-            .draw())?;
+    let es = entries(p);
+    let screen = area.use_screen_coord();
+    match lay.placement {
+        Placement::Nowhere => {}
+        Placement::Corner(c) => {
+            let (xr, yr) = chart.plotting_area().get_pixel_range();
+            let frame = (xr.start, yr.start, xr.end, yr.end);
+            let (a, b, cc, d) = corner_rect(frame, c, box_size(&es));
+            pe(screen.draw(&Rectangle::new([(a, b), (cc, d)], WHITE.mix(0.85).filled())))?;
+            pe(screen.draw(&Rectangle::new([(a, b), (cc, d)], BLACK.stroke_width(1))))?;
+            for (i, e) in es.iter().enumerate() {
+                draw_entry(
+                    &screen,
+                    e,
+                    a + PAD,
+                    b + PAD - 2 + ROW_H * i as i32 + ROW_H / 2,
+                )?;
+            }
+        }
+        Placement::Band { .. } => {
+            if let Some(ba) = band_area {
+                let (xr, _) = chart.plotting_area().get_pixel_range();
+                let (_, byr) = ba.get_pixel_range();
+                let rows = band_rows(&es, xr.end - xr.start);
+                for (j, r) in rows.iter().enumerate() {
+                    let y = byr.start + 4 + ROW_H * j as i32 + ROW_H / 2;
+                    let mut x = xr.start;
+                    for &i in r {
+                        draw_entry(&screen, &es[i], x, y)?;
+                        x += MARK_W + MARK_GAP + es[i].text_w + ENTRY_GAP;
+                    }
+                }
+            }
+        }
     }
     Ok(())
 }
@@ -298,7 +669,7 @@ fn draw_figure<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -
     let mut rest = root.clone();
     for (i, p) in fig.panels.iter().enumerate() {
         if i + 1 < fig.panels.len() {
-            let (top, bottom) = rest.split_vertically(p.height);
+            let (top, bottom) = rest.split_vertically(p.height + extra_height(p, fig.width));
             draw_panel(&top, p)?;
             rest = bottom;
         } else {
@@ -310,7 +681,11 @@ fn draw_figure<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, fig: &Figure) -
 
 impl Figure {
     fn height(&self) -> u32 {
-        self.panels.iter().map(|p| p.height).sum::<u32>().max(1)
+        self.panels
+            .iter()
+            .map(|p| p.height + extra_height(p, self.width))
+            .sum::<u32>()
+            .max(1)
     }
 
     /// Write `stem.png` and `stem.svg`; returns both paths.
@@ -355,4 +730,78 @@ fn write_png(path: &Path, rgb: &[u8], w: u32, h: u32) -> Result<()> {
     writer.write_image_data(rgb)?;
     writer.finish()?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn panel(series: Vec<Series>, legend: Legend) -> Panel {
+        let mut p = Panel::new("t", "x", "y");
+        p.x_range = Some((0.0, 1.0));
+        p.y_range = Some((0.0, 1.0));
+        p.series = series;
+        p.legend = legend;
+        p
+    }
+
+    #[test]
+    fn empty_series_get_no_legend_entry() {
+        ensure_font().unwrap();
+        let p = panel(
+            vec![
+                Series::new("empty", colors::BLUE, Kind::Points(vec![])),
+                Series::new("nan", colors::BLUE, Kind::Points(vec![(f64::NAN, 1.0)])),
+                Series::new("one", colors::BLACK, Kind::Points(vec![(0.5, 0.5)])),
+            ],
+            Legend::UpperLeft,
+        );
+        let es = entries(&p);
+        assert_eq!(es.len(), 1);
+        assert_eq!(es[0].label, "one");
+        let none = panel(
+            vec![Series::new("empty", colors::BLUE, Kind::Points(vec![]))],
+            Legend::UpperLeft,
+        );
+        assert_eq!(layout(&none, 1000, 600).placement, Placement::Nowhere);
+    }
+
+    #[test]
+    fn legend_avoids_the_data() {
+        ensure_font().unwrap();
+        // data in the upper left: the preferred corner is taken
+        let p = panel(
+            vec![Series::new(
+                "d",
+                colors::BLUE,
+                Kind::Points(vec![(0.02, 0.98), (0.5, 0.5)]),
+            )],
+            Legend::UpperLeft,
+        );
+        assert_eq!(layout(&p, 1000, 600).placement, Placement::Corner(1));
+        // data everywhere near the top: a band above the plot
+        let top: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64 / 100.0, 0.97)).collect();
+        let bottom: Vec<(f64, f64)> = (0..=100).map(|i| (i as f64 / 100.0, 0.03)).collect();
+        let p = panel(
+            vec![
+                Series::new("top", colors::BLUE, Kind::Line(top)),
+                Series::new("bottom", colors::BLUE, Kind::Line(bottom)),
+            ],
+            Legend::UpperRight,
+        );
+        assert_eq!(layout(&p, 1000, 600).placement, Placement::Band { rows: 1 });
+        assert!(extra_height(&p, 1000) > 0);
+    }
+
+    #[test]
+    fn long_notes_keep_the_title_size() {
+        ensure_font().unwrap();
+        let mut p = panel(vec![], Legend::None);
+        p.title = "Fig. 9: peak entrainment height".into();
+        p.set_note(&format!(" [SCALED: {}]", "t_s and T x 0.05; ".repeat(20)));
+        let l = layout(&p, 1000, 600);
+        assert_eq!(l.title_size, TITLE_SIZE);
+        assert!(l.note.len() > 1);
+        assert!(l.note[0].starts_with("[SCALED"));
+    }
 }

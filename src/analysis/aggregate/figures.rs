@@ -109,10 +109,11 @@ fn fig4a(f: &FigInput) -> Result<Vec<PathBuf>> {
         ..
     } = *f;
     let mut p = Panel::new(
-        format!("Fig. 4a: q*^(2/3) vs tau* (eq. 15, linearised){tag}"),
+        "Fig. 4a: q*^(2/3) vs tau* (eq. 15, linearised)",
         "tau* (-)",
         "q*^(2/3) (-)",
     );
+    p.set_note(tag);
     let q23 = |r: &AggregateRow| (r.q_star >= 0.0).then(|| r.q_star.powf(2.0 / 3.0));
     push_runs(&mut p, f.rows, &q23);
     if let Some(f) = lin {
@@ -157,10 +158,11 @@ fn fig4b(f: &FigInput) -> Result<Vec<PathBuf>> {
         ..
     } = *f;
     let mut p = Panel::new(
-        format!("Fig. 4b: q* vs tau* with published relations{tag}"),
+        "Fig. 4b: q* vs tau* with published relations",
         "tau* (-)",
         "q* (-)",
     );
+    p.set_note(tag);
     let qs = |r: &AggregateRow| Some(r.q_star);
     push_runs(&mut p, f.rows, &qs);
     if let Some(f) = lin {
@@ -211,10 +213,11 @@ fn fig7(f: &FigInput) -> Result<Vec<PathBuf>> {
         ..
     } = *f;
     let mut p = Panel::new(
-        format!("Fig. 7: bed roughness s_eta/d50 vs tau* (eq. 18){tag}"),
+        "Fig. 7: bed roughness s_eta/d50 vs tau* (eq. 18)",
         "tau* (-)",
         "s_eta / d50 (-)",
     );
+    p.set_note(tag);
     let se = |r: &AggregateRow| r.s_eta_d50;
     push_runs(&mut p, f.rows, &se);
     let t0: f64 = 0.06;
@@ -260,11 +263,12 @@ fn fig9(f: &FigInput) -> Result<Vec<PathBuf>> {
                used: bool| points(rows, y, x, used);
     let mut p = Panel::new(
         format!(
-            "Fig. 9: peak entrainment height and 2 s_eta vs excess Shields stress (tau_c* = {tau_c_r:.4}){tag}"
+            "Fig. 9: peak entrainment height and 2 s_eta vs excess Shields stress (tau_c* = {tau_c_r:.4})"
         ),
         "tau* - tau_c* (-)",
         "height above the mean bed / d50 (-)",
     );
+    p.set_note(tag);
     let ex = |r: &AggregateRow| r.tau_star - tau_c_r;
     let ze = |r: &AggregateRow| r.z_e_d50.map(|z| -z);
     let s2 = |r: &AggregateRow| r.s_eta_d50.map(|s| 2.0 * s);

@@ -35,12 +35,13 @@ pub(crate) fn fig3a(
         .collect();
     let mut p = Panel::new(
         format!(
-            "Fig. 3a: transport rate, run {name}, tau* = {:.4}{tag}",
+            "Fig. 3a: transport rate, run {name}, tau* = {:.4}",
             s.run.tau_star
         ),
         "t (s since flow start)",
         "q* (-)",
     );
+    p.set_note(tag);
     p.series.push(Series::new(
         "q* per frame (eq. 13)",
         colors::SKY,
@@ -102,12 +103,13 @@ pub(crate) fn fig6(
     let pts = density_per_d50(h, d50);
     let mut p = Panel::new(
         format!(
-            "Fig. 6: bed heights, run {name}, tau* = {:.4}{tag}",
+            "Fig. 6: bed heights, run {name}, tau* = {:.4}",
             s.run.tau_star
         ),
         "z~ / d50 (-)   [z~ = eta - z_top; negative above the mean bed]",
         "probability density (per d50)",
     );
+    p.set_note(tag);
     p.series.push(Series::new(
         format!("simulation ({} samples)", s.bed.samples),
         colors::BLUE,
@@ -142,12 +144,13 @@ pub(crate) fn fig8(
     let pts = density_per_d50(h, d50);
     let mut p = Panel::new(
         format!(
-            "Fig. 8: entrainment heights, run {name}, tau* = {:.4}{tag}",
+            "Fig. 8: entrainment heights, run {name}, tau* = {:.4}",
             s.run.tau_star
         ),
         "z~ / d50 (-)   [z~ = eta - z at entrainment; negative above the mean bed]",
         "probability density (per d50)",
     );
+    p.set_note(tag);
     p.series.push(Series::new(
         format!("simulation ({} events)", s.entrainment.events),
         colors::BLUE,
@@ -231,7 +234,7 @@ pub(crate) fn fig5(
         let mut p = if view == 0 {
             Panel::new(
                 format!(
-                    "Fig. 5: run {name}, t = {:.2} s, side view (x-z); {} moving, u_th = {:.3} m/s{tag}",
+                    "Fig. 5: run {name}, t = {:.2} s, side view (x-z); {} moving, u_th = {:.3} m/s",
                     run.time[k], n_moving, u_th
                 ),
                 "x (mm, downstream)",
@@ -240,6 +243,9 @@ pub(crate) fn fig5(
         } else {
             Panel::new("top view (x-y)", "x (mm, downstream)", "y (mm)")
         };
+        if view == 0 {
+            p.set_note(tag);
+        }
         p.height = if view == 0 { side_h } else { top_h };
         p.x_range = Some((0.0, lx));
         p.y_range = Some(if view == 0 { (0.0, zr) } else { (0.0, ly) });
