@@ -53,7 +53,7 @@ fn series(p: &Path) -> Vec<(f64, f64)> {
     let t = std::fs::read_to_string(p).unwrap();
     let mut lines = t.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let it = head.iter().position(|c| *c == "time").unwrap();
+    let it = head.iter().position(|c| *c == "time_s").unwrap();
     let iq = head.iter().position(|c| *c == "q_star").unwrap();
     lines
         .map(|l| {

@@ -45,7 +45,11 @@ pub struct SeriesRow {
 
 /// Header of `series.csv`.
 pub const SERIES_HEADER: &str =
-    "time,q,q_star,z_bed,moving,kinetic_energy,max_overlap_d50,contacts";
+    "time_s,q_m2_s,q_star,z_bed_m,moving,kinetic_energy_j,max_overlap_d50,contacts";
+
+/// The header before the units were part of the names (runs of bedload
+/// before 2026-12-15); [`parse_series`] reads both.
+const SERIES_HEADER_V0: &str = "time,q,q_star,z_bed,moving,kinetic_energy,max_overlap_d50,contacts";
 
 impl SeriesRow {
     pub fn csv(&self) -> String {
@@ -85,10 +89,11 @@ pub fn parse_series(text: &str, origin: &str) -> anyhow::Result<Vec<SeriesRow>> 
         .ok_or_else(|| anyhow::anyhow!("{origin}: empty, no header line"))?;
     let head: Vec<&str> = head.split(',').map(str::trim).collect();
     let mut col = [0usize; 8];
-    for (c, name) in col.iter_mut().zip(SERIES_HEADER.split(',')) {
+    let names = SERIES_HEADER.split(',').zip(SERIES_HEADER_V0.split(','));
+    for (c, (name, old)) in col.iter_mut().zip(names) {
         *c = head
             .iter()
-            .position(|h| *h == name)
+            .position(|h| *h == name || *h == old)
             .ok_or_else(|| anyhow::anyhow!("{origin}: no column `{name}` in the header"))?;
     }
     let mut rows = Vec::new();

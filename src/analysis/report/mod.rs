@@ -154,7 +154,13 @@ fn write_q_star_series(out: &Path, run: &RunData, r: &ReportInput) -> Result<Pat
     let p = out.join("q_star_series.csv");
     write_csv(
         &p,
-        &["time", "q", "q_star", "in_window", "running_mean_q_star"],
+        &[
+            "time_s",
+            "q_m2_s",
+            "q_star",
+            "in_window",
+            "running_mean_q_star",
+        ],
         &rows,
     )?;
     Ok(p)
@@ -247,12 +253,12 @@ fn write_events(out: &Path, run: &RunData, scan: &EntrainmentScan) -> Result<Pat
         &[
             "particle",
             "frame",
-            "time",
-            "x",
-            "y",
-            "z",
-            "diameter",
-            "displacement",
+            "time_s",
+            "x_m",
+            "y_m",
+            "z_m",
+            "diameter_m",
+            "displacement_m",
             "z_tilde_m",
             "z_tilde_d50",
         ],
@@ -284,7 +290,14 @@ fn write_bed_frame(out: &Path, run: &RunData, k: usize, u_th: f64) -> Result<Pat
     write_csv(
         &p,
         &[
-            "particle", "x", "y", "z", "diameter", "u_x", "fixed", "moving",
+            "particle",
+            "x_m",
+            "y_m",
+            "z_m",
+            "diameter_m",
+            "u_x_m_s",
+            "fixed",
+            "moving",
         ],
         &rows,
     )?;
