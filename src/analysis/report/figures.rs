@@ -91,6 +91,22 @@ fn pdf_curve_per_d50(
         .collect()
 }
 
+/// A probability-density panel (Figs. 6, 8): the simulated density per d50
+/// as points, the note `tag` under the title.
+fn density_panel(
+    title: String,
+    xlabel: &str,
+    tag: &str,
+    label: String,
+    pts: Vec<(f64, f64)>,
+) -> Panel {
+    let mut p = Panel::new(title, xlabel, "probability density (per d50)");
+    p.set_note(tag);
+    p.series
+        .push(Series::new(label, colors::BLUE, Kind::Points(pts)));
+    p
+}
+
 pub(crate) fn fig6(
     out: &Path,
     h: &Histogram,
@@ -100,21 +116,16 @@ pub(crate) fn fig6(
     tag: &str,
 ) -> Result<Vec<PathBuf>> {
     let d50 = s.run.d50;
-    let pts = density_per_d50(h, d50);
-    let mut p = Panel::new(
+    let mut p = density_panel(
         format!(
             "Fig. 6: bed heights, run {name}, tau* = {:.4}",
             s.run.tau_star
         ),
         "z~ / d50 (-)   [z~ = eta - z_top; negative above the mean bed]",
-        "probability density (per d50)",
-    );
-    p.set_note(tag);
-    p.series.push(Series::new(
+        tag,
         format!("simulation ({} samples)", s.bed.samples),
-        colors::BLUE,
-        Kind::Points(pts),
-    ));
+        density_per_d50(h, d50),
+    );
     if let Some(g) = fit {
         let c = pdf_curve_per_d50(h, d50, 200, |x| stats::gaussian_pdf(x, g.mean, g.std));
         p.series.push(Series::new(
@@ -141,21 +152,16 @@ pub(crate) fn fig8(
     tag: &str,
 ) -> Result<Vec<PathBuf>> {
     let d50 = s.run.d50;
-    let pts = density_per_d50(h, d50);
-    let mut p = Panel::new(
+    let mut p = density_panel(
         format!(
             "Fig. 8: entrainment heights, run {name}, tau* = {:.4}",
             s.run.tau_star
         ),
         "z~ / d50 (-)   [z~ = eta - z at entrainment; negative above the mean bed]",
-        "probability density (per d50)",
-    );
-    p.set_note(tag);
-    p.series.push(Series::new(
+        tag,
         format!("simulation ({} events)", s.entrainment.events),
-        colors::BLUE,
-        Kind::Points(pts),
-    ));
+        density_per_d50(h, d50),
+    );
     if let Some(g) = g {
         let c = pdf_curve_per_d50(h, d50, 200, |x| stats::gaussian_pdf(x, g.mean, g.std));
         p.series.push(Series::new(
