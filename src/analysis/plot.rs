@@ -542,6 +542,69 @@ fn draw_entry<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A circle of radius `r` pixels about (`cx`, `cy`) as a 64-gon (pixels).
+fn circle_polygon(cx: i32, cy: i32, r: i32) -> Vec<(f64, f64)> {
+    (0..64)
+        .map(|i| {
+            let a = std::f64::consts::TAU * i as f64 / 64.0;
+            (
+                cx as f64 + r as f64 * a.cos(),
+                cy as f64 + r as f64 * a.sin(),
+            )
+        })
+        .collect()
+}
+
+/// Sutherland-Hodgman clipping of a polygon to the pixel rectangle
+/// `(x0, y0, x1, y1)`; returns the clipped polygon in whole pixels.
+fn clip_to_frame(poly: &[(f64, f64)], frame: (i32, i32, i32, i32)) -> Vec<(i32, i32)> {
+    let (x0, y0, x1, y1) = (
+        frame.0 as f64,
+        frame.1 as f64,
+        frame.2 as f64,
+        frame.3 as f64,
+    );
+    // each edge: inside test and intersection with the segment a-b
+    type Edge = (fn(&(f64, f64), f64) -> bool, bool, f64);
+    let edges: [Edge; 4] = [
+        (|p, v| p.0 >= v, true, x0),
+        (|p, v| p.0 <= v, true, x1),
+        (|p, v| p.1 >= v, false, y0),
+        (|p, v| p.1 <= v, false, y1),
+    ];
+    let mut out: Vec<(f64, f64)> = poly.to_vec();
+    for (inside, vertical, v) in edges {
+        let input = std::mem::take(&mut out);
+        for (i, b) in input.iter().enumerate() {
+            let a = input[(i + input.len() - 1) % input.len()];
+            let cut = |a: (f64, f64), b: (f64, f64)| {
+                if vertical {
+                    let t = (v - a.0) / (b.0 - a.0);
+                    (v, a.1 + t * (b.1 - a.1))
+                } else {
+                    let t = (v - a.1) / (b.1 - a.1);
+                    (a.0 + t * (b.0 - a.0), v)
+                }
+            };
+            match (inside(&a, v), inside(b, v)) {
+                (true, true) => out.push(*b),
+                (true, false) => out.push(cut(a, *b)),
+                (false, true) => {
+                    out.push(cut(a, *b));
+                    out.push(*b);
+                }
+                (false, false) => {}
+            }
+        }
+        if out.is_empty() {
+            break;
+        }
+    }
+    out.iter()
+        .map(|p| (p.0.round() as i32, p.1.round() as i32))
+        .collect()
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> Result<()> {
     let ((x0, x1), (y0, y1)) = ranges(p);
     let (w, h) = area.dim_in_pixel();
@@ -609,12 +672,36 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, p: &Panel) -> R
                 ))?;
             }
             Kind::Circles(v) => {
-                pe(chart.draw_series(v.iter().map(|&(x, y, r)| {
+                // Circles wholly inside the frame are drawn as circles; those
+                // that cross it are clipped to it, so that no grain covers
+                // the axes, the tick labels or the next panel's title.
+                let (xr, yr) = chart.plotting_area().get_pixel_range();
+                let frame = (xr.start, yr.start, xr.end - 1, yr.end - 1);
+                let screen = area.use_screen_coord();
+                for &(x, y, r) in v {
                     let rp = ((r * px_per_x).round() as i32).max(1);
-                    EmptyElement::at((x, y))
-                        + Circle::new((0, 0), rp, c.mix(0.75).filled())
-                        + Circle::new((0, 0), rp, BLACK.mix(0.6).stroke_width(1))
-                })))?;
+                    let (cx, cy) = chart.backend_coord(&(x, y));
+                    let inside = cx - rp >= frame.0
+                        && cy - rp >= frame.1
+                        && cx + rp <= frame.2
+                        && cy + rp <= frame.3;
+                    if inside {
+                        pe(chart.draw_series(std::iter::once(
+                            EmptyElement::at((x, y))
+                                + Circle::new((0, 0), rp, c.mix(0.75).filled())
+                                + Circle::new((0, 0), rp, BLACK.mix(0.6).stroke_width(1)),
+                        )))?;
+                        continue;
+                    }
+                    let poly = clip_to_frame(&circle_polygon(cx, cy, rp), frame);
+                    if poly.len() < 3 {
+                        continue;
+                    }
+                    pe(screen.draw(&Polygon::new(poly.clone(), c.mix(0.75).filled())))?;
+                    let mut ring = poly;
+                    ring.push(ring[0]);
+                    pe(screen.draw(&PathElement::new(ring, BLACK.mix(0.6).stroke_width(1))))?;
+                }
             }
             Kind::VLine(x) => {
                 pe(chart.draw_series(DashedLineSeries::new(
@@ -743,6 +830,42 @@ mod tests {
         p.series = series;
         p.legend = legend;
         p
+    }
+
+    /// Shoelace area of a polygon (pixels^2).
+    fn area(p: &[(i32, i32)]) -> f64 {
+        let n = p.len();
+        0.5 * (0..n)
+            .map(|i| {
+                let (a, b) = (p[i], p[(i + 1) % n]);
+                (a.0 as f64) * (b.1 as f64) - (b.0 as f64) * (a.1 as f64)
+            })
+            .sum::<f64>()
+            .abs()
+    }
+
+    #[test]
+    fn a_circle_on_the_frame_is_clipped_to_it() {
+        let frame = (100, 100, 500, 400);
+        let r = 40;
+        let full = std::f64::consts::PI * (r * r) as f64;
+        // centred on the left edge: half of it stays, none of it left of x0
+        let half = clip_to_frame(&circle_polygon(100, 250, r), frame);
+        assert!(half.iter().all(|p| p.0 >= 100 && p.1 >= 100 && p.1 <= 400));
+        assert!(
+            (area(&half) / full - 0.5).abs() < 0.01,
+            "{}",
+            area(&half) / full
+        );
+        // on the corner: a quarter
+        let quarter = clip_to_frame(&circle_polygon(500, 400, r), frame);
+        assert!((area(&quarter) / full - 0.25).abs() < 0.01);
+        // inside: the whole 64-gon (area 64/2 r^2 sin(2 pi/64))
+        let whole = clip_to_frame(&circle_polygon(300, 250, r), frame);
+        let gon = 32.0 * (r * r) as f64 * (std::f64::consts::TAU / 64.0).sin();
+        assert!((area(&whole) - gon).abs() / gon < 0.01);
+        // outside: nothing
+        assert!(clip_to_frame(&circle_polygon(10, 10, r), frame).is_empty());
     }
 
     #[test]

@@ -196,6 +196,27 @@ pub(crate) fn fig8(
 /// A circle (x, y, radius).
 type Circle3 = (f64, f64, f64);
 
+/// The circle and its images shifted by the periods `lx` and `ly` (NaN: not
+/// periodic in y) that overlap the box [0, lx] x [0, ly].
+fn periodic_images(c: Circle3, lx: f64, ly: f64) -> Vec<Circle3> {
+    let shifts = |x: f64, l: f64| -> Vec<f64> {
+        if l.is_nan() {
+            return vec![0.0];
+        }
+        [-l, 0.0, l]
+            .into_iter()
+            .filter(|d| x + d + c.2 > 0.0 && x + d - c.2 < l)
+            .collect()
+    };
+    let mut out = Vec::new();
+    for dx in shifts(c.0, lx) {
+        for dy in shifts(c.1, ly) {
+            out.push((c.0 + dx, c.1 + dy, c.2));
+        }
+    }
+    out
+}
+
 pub(crate) fn fig5(
     out: &Path,
     run: &RunData,
@@ -288,14 +309,17 @@ pub(crate) fn fig5(
                 } * mm,
                 0.5 * run.diameter[i] * mm,
             );
-            match &mut cur {
-                Some((cc, v)) if *cc == c => v.push(pt),
-                _ => {
-                    if let Some((cc, v)) = cur.take() {
-                        flush(cc, v, &mut p);
-                    }
-                    cur = Some((c, vec![pt]));
+            if !matches!(&cur, Some((cc, _)) if *cc == c) {
+                if let Some((cc, v)) = cur.take() {
+                    flush(cc, v, &mut p);
                 }
+                cur = Some((c, Vec::new()));
+            }
+            if let Some((_, v)) = &mut cur {
+                // periodic images of a grain that crosses the box's edges
+                // (x always; y in the top view), clipped by the frame
+                let ly_view = if view == 0 { f64::NAN } else { ly };
+                v.extend(periodic_images(pt, lx, ly_view));
             }
         }
         if let Some((cc, v)) = cur.take() {
@@ -304,4 +328,22 @@ pub(crate) fn fig5(
         panels.push(p);
     }
     Figure { width, panels }.render(&out.join("fig5_frame"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::periodic_images;
+
+    #[test]
+    fn a_grain_across_the_periodic_edges_is_drawn_on_both_sides() {
+        // inside: itself only
+        assert_eq!(periodic_images((30.0, 20.0, 3.0), 60.0, 40.0).len(), 1);
+        // across x = 0: also at x + 60
+        let v = periodic_images((1.0, 20.0, 3.0), 60.0, 40.0);
+        assert_eq!(v, vec![(1.0, 20.0, 3.0), (61.0, 20.0, 3.0)]);
+        // across the corner (x = 60, y = 0): four copies
+        assert_eq!(periodic_images((59.0, 1.0, 3.0), 60.0, 40.0).len(), 4);
+        // side view, not periodic in z: only the x image
+        assert_eq!(periodic_images((59.0, 1.0, 3.0), 60.0, f64::NAN).len(), 2);
+    }
 }
