@@ -79,7 +79,14 @@ fn drag_on_a_resting_sphere_in_the_log_law() {
     let re = uf * d50 / 1e-6;
     let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
     let fd = 0.5 * 1000.0 * cd * std::f64::consts::PI / 4.0 * d50 * d50 * uf * uf;
-    let got = f.force(DVec3::new(0.0, 0.0, z), DVec3::ZERO, d50, 1.0, z_zero);
+    let got = f.force(
+        DVec3::new(0.0, 0.0, z),
+        DVec3::ZERO,
+        d50,
+        1.0,
+        z_zero,
+        DVec3::ZERO,
+    );
     assert!((got.x - fd).abs() < 1e-12 * fd.max(1.0) && got.y == 0.0 && got.z == 0.0);
     // Re = 5899, c_d = 0.456: F = 6.235e-3 N, about twice the submerged weight
     assert!((fd - 6.235e-3).abs() < 2e-6, "{fd}");
@@ -91,7 +98,7 @@ fn drag_on_a_resting_sphere_in_the_log_law() {
     let re = u * d50 / 1e-6;
     let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
     let expect = 0.5 * 1000.0 * cd * std::f64::consts::PI / 4.0 * d50 * d50 * u * ur;
-    let got = f.force(DVec3::new(0.0, 0.0, z), v, d50, s, z_zero);
+    let got = f.force(DVec3::new(0.0, 0.0, z), v, d50, s, z_zero, DVec3::ZERO);
     assert!((got - expect).length() < 1e-12 * expect.length());
 }
 

@@ -527,3 +527,55 @@ fn bad_input_exits_2_with_a_clear_message_and_touches_nothing() {
     assert!(out.contains("did you mean `paper-3"), "{out}");
     assert_eq!(tree(&done), before);
 }
+
+#[test]
+fn beyond_the_paper_models_keep_bits_across_threads_and_resume() {
+    // lift, turbulent fluctuations and rolling resistance all on: their
+    // state (fluctuations, rolling springs) is in the checkpoint and their
+    // random numbers depend on the grain and the step only
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = on_bed();
+    cfg.flow.lift.enabled = true;
+    cfg.flow.turbulence.enabled = true;
+    cfg.flow.turbulence.time_scale = 2e-3;
+    cfg.contact.rolling_friction = 0.1;
+    cfg.time.duration = 0.02;
+    cfg.validate().unwrap();
+    let mut dirs = vec![];
+    for n in [1, 2] {
+        let d = tmp.path().join(format!("t{n}"));
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap();
+        pool.install(|| run::run(&cfg, &d, &opts(None), &mut Silent))
+            .unwrap();
+        dirs.push(d);
+    }
+    assert_same(&dirs[0], &dirs[1]);
+    let b = tmp.path().join("b");
+    interrupt(&b, Some(&cfg), Phase::Flow, 3);
+    let (ck, _, _) = checkpoint::read_latest(&b).unwrap();
+    assert_eq!(
+        ck.fluctuation.len(),
+        ck.len(),
+        "fluctuations are checkpointed"
+    );
+    assert!(
+        !ck.rolling.wall.is_empty(),
+        "rolling springs are checkpointed"
+    );
+    run::resume(&b, &opts(None), &mut Silent).unwrap();
+    assert_same(&dirs[0], &b);
+    // and the models do act: the paper's run differs
+    let mut paper = cfg.clone();
+    paper.flow.lift.enabled = false;
+    paper.flow.turbulence.enabled = false;
+    paper.contact.rolling_friction = 0.0;
+    let p = tmp.path().join("paper");
+    run::run(&paper, &p, &opts(None), &mut Silent).unwrap();
+    assert_ne!(
+        std::fs::read(p.join("series.csv")).unwrap(),
+        std::fs::read(dirs[0].join("series.csv")).unwrap()
+    );
+}

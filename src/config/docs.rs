@@ -78,6 +78,14 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "\"rigid\" wall (E_eff = E/(1-nu^2)) or \"elastic\" (grain material)",
     ),
     (
+        "contact.rolling_friction",
+        "rolling friction mu_r of the elastic-plastic spring-dashpot rolling resistance (Ai et al. 2011), cap M = mu_r R_r F_n, in [0, 1]; 0 = off (paper)",
+    ),
+    (
+        "contact.rolling_damping",
+        "rolling damping ratio eta_r of that model's dashpot, in [0, 1]",
+    ),
+    (
         "flow",
         "one-way coupled log-law flow: drag, shielding, buoyancy, added mass",
     ),
@@ -135,6 +143,28 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     ("flow.a_u", "a_u in u_th = a_u (u_tau - u_tauc) (eq. 17)"),
     ("flow.tau_c_star", "critical Shields number in u_th"),
+    (
+        "flow.lift",
+        "Wiberg-Smith lift 1/2 rho_f C_L A (u_top^2 - u_bottom^2), shielded like the drag (beyond the paper)",
+    ),
+    ("flow.lift.enabled", "lift on in the flow phase (off: the paper)"),
+    ("flow.lift.coefficient", "lift coefficient C_L, in [0, 2]"),
+    (
+        "flow.turbulence",
+        "Ornstein-Uhlenbeck velocity fluctuations, Nezu-Nakagawa intensities (2.30, 1.63, 1.27) u_tau exp(-h/depth) (beyond the paper)",
+    ),
+    (
+        "flow.turbulence.enabled",
+        "fluctuations on in the flow phase (off: the paper)",
+    ),
+    (
+        "flow.turbulence.depth_d50",
+        "flow depth / d50 in exp(-h/depth), > 0",
+    ),
+    (
+        "flow.turbulence.time_scale",
+        "Lagrangian integral time scale of the fluctuations, s, > 0 (and >= the time step)",
+    ),
     (
         "time",
         "time stepping; the flow phase lasts spinup + duration",

@@ -110,6 +110,12 @@ pub struct Contact {
     pub no_attraction: bool,
     /// `rigid` wall (E_eff = E/(1-nu^2)) or `elastic` (same material as grains).
     pub wall: WallKind,
+    /// Rolling friction coefficient mu_r of the constant-torque rolling
+    /// resistance (0 = off, the paper's model).
+    pub rolling_friction: f64,
+    /// Rolling damping ratio eta_r of the rolling dashpot (used when
+    /// rolling_friction > 0).
+    pub rolling_damping: f64,
 }
 
 /// Wall elasticity.
@@ -201,6 +207,52 @@ pub struct Flow {
     pub a_u: f64,
     /// Critical Shields number tau_c* in u_th (eq. 17).
     pub tau_c_star: f64,
+    /// Wiberg-Smith lift (beyond the paper; off by default).
+    pub lift: Lift,
+    /// Turbulent velocity fluctuations (beyond the paper; off by default).
+    pub turbulence: Turbulence,
+}
+
+/// Wiberg & Smith (1985) lift `1/2 rho_f C_L A (u_top^2 - u_bottom^2)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Lift {
+    /// Lift on during the flow phase.
+    pub enabled: bool,
+    /// Lift coefficient C_L (-).
+    pub coefficient: f64,
+}
+
+impl Default for Lift {
+    fn default() -> Self {
+        Lift {
+            enabled: false,
+            coefficient: 0.2,
+        }
+    }
+}
+
+/// Ornstein-Uhlenbeck velocity fluctuations seen by each grain, with the
+/// Nezu & Nakagawa intensities `(2.30, 1.63, 1.27) u_tau exp(-h/depth)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Turbulence {
+    /// Fluctuations on during the flow phase.
+    pub enabled: bool,
+    /// Flow depth / d50 in the intensities' exp(-h/depth).
+    pub depth_d50: f64,
+    /// Lagrangian integral time scale of the fluctuations, s.
+    pub time_scale: f64,
+}
+
+impl Default for Turbulence {
+    fn default() -> Self {
+        Turbulence {
+            enabled: false,
+            depth_d50: 20.0,
+            time_scale: 0.01,
+        }
+    }
 }
 
 /// Integrator choice.
@@ -373,6 +425,8 @@ impl Default for Contact {
             damping_alpha: 0.07,
             no_attraction: true,
             wall: WallKind::Rigid,
+            rolling_friction: 0.0,
+            rolling_damping: 0.3,
         }
     }
 }
@@ -401,6 +455,8 @@ impl Default for Flow {
             tracker_bins: 5,
             a_u: 5.0,
             tau_c_star: 0.051,
+            lift: Lift::default(),
+            turbulence: Turbulence::default(),
         }
     }
 }

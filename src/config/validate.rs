@@ -29,6 +29,18 @@ fn nonneg(key: &str, v: f64) -> Result<(), InputError> {
     }
 }
 
+/// `key` must be a finite number in [lo, hi].
+fn in_range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), InputError> {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(InputError::key(
+            key,
+            format!("must be in [{}, {}], got {}", num(lo), num(hi), num(v)),
+        ))
+    }
+}
+
 /// Smallest truncation > 0 accepted: the rejection sampler keeps a draw
 /// with probability erf(t / sqrt 2) ~ 0.8 t, so 0.01 still draws 3000
 /// grains in well under a second; smaller values would run for hours.
@@ -172,6 +184,8 @@ impl Config {
                 format!("must be in [0, 1.5], got {}", num(c.damping_alpha)),
             ));
         }
+        in_range("contact.rolling_friction", c.rolling_friction, 0.0, 1.0)?;
+        in_range("contact.rolling_damping", c.rolling_damping, 0.0, 1.0)?;
         Ok(())
     }
 
@@ -190,6 +204,19 @@ impl Config {
         }
         pos("flow.a_u", f.a_u)?;
         nonneg("flow.tau_c_star", f.tau_c_star)?;
+        in_range("flow.lift.coefficient", f.lift.coefficient, 0.0, 2.0)?;
+        pos("flow.turbulence.depth_d50", f.turbulence.depth_d50)?;
+        pos("flow.turbulence.time_scale", f.turbulence.time_scale)?;
+        if f.turbulence.enabled && f.turbulence.time_scale < self.time.dt {
+            return Err(InputError::key(
+                "flow.turbulence.time_scale",
+                format!(
+                    "must be >= time.dt ({} s) so that the fluctuations are resolved, got {}",
+                    num(self.time.dt),
+                    num(f.turbulence.time_scale)
+                ),
+            ));
+        }
         if !(f.enabled && f.profile == Profile::LogLaw) {
             return Ok(());
         }

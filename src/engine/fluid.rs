@@ -12,20 +12,32 @@
 //!   `c_d = 24/Re + 4/sqrt(Re) + 0.4`, finite as `u_rel -> 0`.
 //! * Buoyancy `-rho_f V g` and added mass `(m + c_m rho_f V) du/dt` are
 //!   applied by the integrator (they do not depend on the flow).
+//!
+//! Beyond the paper (both off by default; with them off the force is the
+//! paper's to the bit):
+//! * lift `F_L = 1/2 rho_f C_L A (u_top^2 - u_bottom^2)` upward (Wiberg &
+//!   Smith 1985), with the streamwise fluid velocities at the grain's top
+//!   and bottom, each shielded like the drag's;
+//! * a fluctuating fluid velocity `u'` per grain (from the state, advanced
+//!   once per step by the stepper) added to the mean flow before the
+//!   shielding factor: `u_fluid = S (u_f(z) + u'_x, u'_y, u'_z)`.
 
 use crate::config::{Config, Profile};
-use crate::laws::fluid::{drag_force, log_law_velocity};
+use crate::laws::fluid::{drag_force, lift_force, log_law_velocity};
 use glam::DVec3;
 
 /// A fluid forcing model: the force on one free particle. The stepper is
 /// generic over it. The default is [`LogLawFlow`].
 pub trait FluidForcing: Sync + Send {
-    /// Hydrodynamic force (drag), N, on a particle of diameter `d` (m) at
-    /// centre `p` (m) moving with `v` (m/s), with shielding factor `s` in
-    /// [0, 1] and zero plane `z_zero` (m).
-    fn force(&self, p: DVec3, v: DVec3, d: f64, s: f64, z_zero: f64) -> DVec3;
+    /// Hydrodynamic force (drag and, if on, lift), N, on a particle of
+    /// diameter `d` (m) at centre `p` (m) moving with `v` (m/s), with
+    /// shielding factor `s` in [0, 1], zero plane `z_zero` (m) and
+    /// fluctuating fluid velocity `u_turb` (m/s; zero without turbulence).
+    fn force(&self, p: DVec3, v: DVec3, d: f64, s: f64, z_zero: f64, u_turb: DVec3) -> DVec3;
     /// Mean streamwise fluid velocity at height z, m/s.
     fn velocity(&self, z: f64, z_zero: f64) -> f64;
+    /// Shear velocity u_tau, m/s (scales the turbulent fluctuations).
+    fn u_tau(&self) -> f64;
 }
 
 /// Log-law mean flow with Drake-Calantoni drag.
@@ -45,6 +57,8 @@ pub struct LogLawFlow {
     pub drag: bool,
     /// Still water (u_f = 0 everywhere).
     pub still: bool,
+    /// Lift coefficient C_L (0: no lift, the paper's model).
+    pub lift: f64,
 }
 
 impl LogLawFlow {
@@ -62,11 +76,20 @@ impl LogLawFlow {
             nu: c.flow.viscosity,
             drag: c.flow.drag,
             still: c.flow.profile == Profile::Still,
+            lift: if c.flow.lift.enabled {
+                c.flow.lift.coefficient
+            } else {
+                0.0
+            },
         }
     }
 }
 
 impl FluidForcing for LogLawFlow {
+    fn u_tau(&self) -> f64 {
+        self.u_tau
+    }
+
     #[inline(always)]
     fn velocity(&self, z: f64, z_zero: f64) -> f64 {
         if self.still {
@@ -76,12 +99,28 @@ impl FluidForcing for LogLawFlow {
     }
 
     #[inline(always)]
-    fn force(&self, p: DVec3, v: DVec3, d: f64, s: f64, z_zero: f64) -> DVec3 {
-        if !self.drag {
-            return DVec3::ZERO;
+    fn force(&self, p: DVec3, v: DVec3, d: f64, s: f64, z_zero: f64, u_turb: DVec3) -> DVec3 {
+        let mut f = DVec3::ZERO;
+        if self.drag {
+            let uf = self.velocity(p.z, z_zero);
+            let u_rel = if u_turb == DVec3::ZERO {
+                // the paper's model, operation for operation
+                DVec3::new(s * uf - v.x, -v.y, -v.z)
+            } else {
+                DVec3::new(
+                    s * (uf + u_turb.x) - v.x,
+                    s * u_turb.y - v.y,
+                    s * u_turb.z - v.z,
+                )
+            };
+            f = drag_force(u_rel, d, self.rho_f, self.nu);
         }
-        let uf = self.velocity(p.z, z_zero);
-        let u_rel = DVec3::new(s * uf - v.x, -v.y, -v.z);
-        drag_force(u_rel, d, self.rho_f, self.nu)
+        if self.lift > 0.0 {
+            let r = 0.5 * d;
+            let top = s * (self.velocity(p.z + r, z_zero) + u_turb.x);
+            let bottom = s * (self.velocity(p.z - r, z_zero) + u_turb.x);
+            f.z += lift_force(top, bottom, d, self.rho_f, self.lift);
+        }
+        f
     }
 }

@@ -19,7 +19,9 @@ use crate::engine::neighbor::{Pair, NONE};
 use crate::engine::stage::{Stage, StepStats};
 use crate::engine::state::{ContactHistory, FlowState};
 use crate::engine::stepper::Stepper;
-use crate::laws::contact::{rotate_into_plane, ContactForce, ContactModel, PairCoeffs};
+use crate::laws::contact::{
+    rotate_into_plane, ContactForce, ContactModel, Epsd, PairCoeffs, Rolling, RollingContact,
+};
 use crate::laws::fluid::shielding_factor;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -59,6 +61,8 @@ pub(crate) struct Kinematics<'a> {
     pub omega: &'a [DVec3],
     pub radius: &'a [f64],
     pub fixed: &'a [bool],
+    /// Fluctuating fluid velocities, m/s (empty without turbulence).
+    pub fluctuation: &'a [DVec3],
 }
 
 /// A touching contact: advance its spring as `mode` says, evaluate the
@@ -117,6 +121,39 @@ pub(crate) fn separated(spring: &mut DVec3, hist: Option<&mut Rk4Hist>, mode: Sp
         if let SpringMode::Rk4First = mode {
             r.vt_acc = DVec3::ZERO;
         }
+    }
+}
+
+/// How far a force evaluation advances the rolling springs (s) for a step
+/// of `dt`, and whether it stores them. Verlet: once per step. RK4: every
+/// stage evaluates the spring advanced over the whole step from its
+/// step-start value with that stage's angular velocity (so a rolling grain
+/// stays at the cap in every stage), and the last stage (weight 1) stores
+/// it: first order in the rolling spring, which only matters while it is
+/// below the cap.
+#[inline(always)]
+fn rolling_increment(mode: SpringMode, dt: f64) -> (f64, bool) {
+    match mode {
+        SpringMode::Verlet(h) => (h, true),
+        SpringMode::Rk4First => (dt, false),
+        SpringMode::Rk4Stage(_, w) => (dt, w == 1.0),
+    }
+}
+
+/// Equivalent rolling inertia (kg m^2) of a contact between the bodies
+/// `(fixed, mass kg, radius m)`: `[sum 1/(I + m r^2)]^-1` over the free ones,
+/// with `I = 2/5 m r^2`.
+#[inline(always)]
+fn rolling_inertia(bodies: &[(bool, f64, f64)]) -> f64 {
+    let s: f64 = bodies
+        .iter()
+        .filter(|b| !b.0)
+        .map(|&(_, m, r)| 1.0 / (1.4 * m * r * r))
+        .sum();
+    if s > 0.0 {
+        1.0 / s
+    } else {
+        0.0
     }
 }
 
@@ -194,10 +231,61 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                         }
                     }
                     *sh = s;
-                    *ff = fluid.force(k.pos[i], k.vel[i], 2.0 * k.radius[i], s, z_zero);
+                    let u_turb = k.fluctuation.get(i).copied().unwrap_or(DVec3::ZERO);
+                    *ff = fluid.force(k.pos[i], k.vel[i], 2.0 * k.radius[i], s, z_zero, u_turb);
                 });
         }
         self.times.add(Stage::Fluid, t0.elapsed());
+    }
+
+    /// Rolling-resistance torques of the touching pairs into `roll_out` (on
+    /// i; j takes the opposite), from the normal force `F_n = f . n` of the
+    /// pair buffer, advancing the rolling springs as [`rolling_increment`]
+    /// says.
+    fn rolling_stage(
+        &mut self,
+        k: &Kinematics,
+        springs: &mut [DVec3],
+        roll: Epsd,
+        mode: SpringMode,
+    ) {
+        let (dt, store) = rolling_increment(mode, self.dt());
+        let (out, mass) = (&self.out, &self.props.mass);
+        self.roll_out
+            .par_iter_mut()
+            .zip(springs.par_iter_mut())
+            .zip(self.nl.pairs.par_iter())
+            .zip(out.par_iter())
+            .with_min_len(1024)
+            .for_each(|(((m, sp), p), o)| {
+                let (i, j) = (p.i as usize, p.j as usize);
+                let d = k.pos[i] - (k.pos[j] + p.shift);
+                let (ri, rj) = (k.radius[i], k.radius[j]);
+                let r2 = d.length_squared();
+                if r2 >= (ri + rj) * (ri + rj) {
+                    *m = DVec3::ZERO;
+                    if store {
+                        *sp = DVec3::ZERO;
+                    }
+                    return;
+                }
+                let dist = r2.sqrt();
+                let n = d * (1.0 / dist);
+                let w = k.omega[i] - k.omega[j];
+                let c = RollingContact {
+                    fn_mag: o.f.dot(n),
+                    kn: 1.5 * p.coeffs.kn * (ri + rj - dist).sqrt(),
+                    r_r: ri * rj / (ri + rj),
+                    i_r: rolling_inertia(&[(k.fixed[i], mass[i], ri), (k.fixed[j], mass[j], rj)]),
+                    omega: w - w.dot(n) * n,
+                    dt,
+                };
+                let (t, s_new) = roll.torque(*sp, n, &c);
+                *m = t;
+                if store {
+                    *sp = s_new;
+                }
+            });
     }
 
     /// Pair forces into the per-pair buffer; returns (touching, largest overlap).
@@ -257,10 +345,12 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
 
     /// Evaluate all forces and torques at the kinematic state `k`, advancing
     /// the contact history as `mode` says.
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn eval(
         &mut self,
         k: &Kinematics,
         contacts: &mut ContactHistory,
+        rolling_history: &mut ContactHistory,
         flow: FlowState,
         mode: SpringMode,
         force: &mut [DVec3],
@@ -269,6 +359,10 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         self.fluid_stage(k, flow);
         let t0 = Instant::now();
         let (npairs_touch, max_pair) = self.pair_stage(k, &mut contacts.springs, mode);
+        if let Some(roll) = self.rolling {
+            self.rolling_stage(k, &mut rolling_history.springs, roll, mode);
+        }
+        let (roll_dt, roll_store) = rolling_increment(mode, self.dt());
 
         // gather per particle: body, pairs (canonical order), wall, drag
         let nl = &self.nl;
@@ -278,14 +372,26 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         let drag_on = flow.drag_on && self.drag.is_some();
         let wall = self.wall;
         let law = &self.contact;
+        let rolling = self.rolling;
+        let roll_out = &self.roll_out;
+        // the wall's rolling springs: the state's when on, else a scratch
+        // (so that one iterator serves both)
+        let wall_rolling: &mut [DVec3] = if rolling.is_some() {
+            rolling_history.wall.resize(force.len(), DVec3::ZERO);
+            &mut rolling_history.wall
+        } else {
+            self.no_rolling.resize(force.len(), DVec3::ZERO);
+            &mut self.no_rolling
+        };
         let (wall_touch, max_wall) = force
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(contacts.wall.par_iter_mut())
             .zip(self.rk_wall.par_iter_mut())
+            .zip(wall_rolling.par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .map(|(i, (((f, t), ws), rw))| {
+            .map(|(i, ((((f, t), ws), rw), sp))| {
                 if k.fixed[i] {
                     *f = DVec3::ZERO;
                     *t = DVec3::ZERO;
@@ -304,6 +410,14 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 }
                 let r = k.radius[i];
                 let mut tq = r * cs;
+                if rolling.is_some() {
+                    for m in &roll_out[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
+                        tq += *m;
+                    }
+                    for &pidx in &nl.rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
+                        tq -= roll_out[pidx as usize];
+                    }
+                }
                 let mut touch = (0usize, 0.0f64);
                 if wall {
                     let delta = r - k.pos[i].z;
@@ -316,9 +430,28 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                         let cf = touching(law, &props.wall[i], delta, n, vn, vt, ws, h, mode);
                         fs += cf.force;
                         tq += r * cf.ft.cross(n);
+                        if let Some(roll) = rolling {
+                            let w = k.omega[i];
+                            let c = RollingContact {
+                                fn_mag: cf.force.z,
+                                kn: 1.5 * props.wall[i].kn * delta.sqrt(),
+                                r_r: r,
+                                i_r: rolling_inertia(&[(false, props.mass[i], r)]),
+                                omega: DVec3::new(w.x, w.y, 0.0),
+                                dt: roll_dt,
+                            };
+                            let (m, s_new) = roll.torque(*sp, n, &c);
+                            tq += m;
+                            if roll_store {
+                                *sp = s_new;
+                            }
+                        }
                         touch = (1, delta);
                     } else {
                         separated(ws, hist_for(mode, rw), mode);
+                        if rolling.is_some() && roll_store {
+                            *sp = DVec3::ZERO;
+                        }
                     }
                 }
                 if drag_on {

@@ -9,6 +9,8 @@
 //! | added mass `c_m rho_f V` | raises the inertial mass to `m + c_m rho_f V` (translation only) | 3 |
 //! | body acceleration `m a` | added to the body force (`domain.body_acceleration`, off by default) | - |
 //! | drag with shielding | a force evaluated every step from the flow ([`FluidForcing`]) | 3 |
+//! | lift (Wiberg-Smith) | evaluated with the drag (`flow.lift`, off by default) | - |
+//! | turbulent fluctuations | a velocity per grain advanced once per step (`flow.turbulence`, off by default) | - |
 //!
 //! Constant terms are folded into per-particle constants
 //! ([`ParticleConstants`]) when the fixed set changes, so the step pays
@@ -35,6 +37,13 @@ pub enum Term {
     /// Drag of the flow (in the flow phase), with the shielding factor when
     /// `shielding` is on.
     Drag { shielding: bool },
+    /// Wiberg-Smith lift with coefficient `coefficient` (-), shielded like
+    /// the drag when `shielding` is on.
+    Lift { coefficient: f64, shielding: bool },
+    /// Ornstein-Uhlenbeck fluctuations of the fluid velocity seen by each
+    /// grain: flow depth `depth` (m) in the Nezu-Nakagawa intensities,
+    /// integral time `time_scale` (s).
+    Turbulence { depth: f64, time_scale: f64 },
 }
 
 /// The forcing of a run: its terms, the flow that drives the drag, and the
@@ -90,6 +99,18 @@ impl Forcing<LogLawFlow> {
                 shielding: f.shielding,
             });
         }
+        if f.enabled && f.lift.enabled {
+            terms.push(Term::Lift {
+                coefficient: f.lift.coefficient,
+                shielding: f.shielding,
+            });
+        }
+        if f.enabled && f.turbulence.enabled && f.profile == crate::config::Profile::LogLaw {
+            terms.push(Term::Turbulence {
+                depth: f.turbulence.depth_d50 * cfg.particles.size.d50,
+                time_scale: f.turbulence.time_scale,
+            });
+        }
         Forcing {
             terms,
             flow: LogLawFlow::from_config(cfg),
@@ -101,10 +122,19 @@ impl Forcing<LogLawFlow> {
 }
 
 impl<F: FluidForcing> Forcing<F> {
-    /// Whether a drag term is present, and with shielding.
+    /// Whether a hydrodynamic force (drag or lift) is evaluated per step,
+    /// and with shielding.
     pub fn drag(&self) -> Option<bool> {
         self.terms.iter().find_map(|t| match t {
-            Term::Drag { shielding } => Some(*shielding),
+            Term::Drag { shielding } | Term::Lift { shielding, .. } => Some(*shielding),
+            _ => None,
+        })
+    }
+
+    /// The turbulence term's `(depth, time_scale)`, if present.
+    pub fn turbulence(&self) -> Option<(f64, f64)> {
+        self.terms.iter().find_map(|t| match t {
+            Term::Turbulence { depth, time_scale } => Some((*depth, *time_scale)),
             _ => None,
         })
     }

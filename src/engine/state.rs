@@ -52,6 +52,13 @@ pub struct State {
     pub contacts: ContactHistory,
     /// The flow: whether the fluid acts and where its zero plane lies.
     pub flow: FlowState,
+    /// Rolling springs, N m, of every pair and wall contact
+    /// (`contact.rolling_friction` > 0; empty when it is off): the same
+    /// keys and storage as `contacts`, holding the elastic rolling torque.
+    pub rolling: ContactHistory,
+    /// Fluctuating fluid velocity seen by each grain, m/s (`flow.turbulence`;
+    /// empty when it is off, zero at the start of the flow phase).
+    pub fluctuation: Vec<DVec3>,
     /// Current phase.
     pub phase: Phase,
     /// Steps done since the start of the current phase.
@@ -206,6 +213,8 @@ impl State {
             torque: vec![DVec3::ZERO; n],
             contacts: ContactHistory::new(n),
             flow: FlowState::default(),
+            rolling: ContactHistory::default(),
+            fluctuation: Vec::new(),
             phase: Phase::Settle,
             phase_step: 0,
             step: 0,

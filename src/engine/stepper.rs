@@ -26,7 +26,8 @@ use crate::engine::kernel::KernelPath;
 use crate::engine::neighbor::{Geometry, NeighborList};
 pub use crate::engine::stage::{Stage, StageTimes, StepStats};
 use crate::engine::state::State;
-use crate::laws::contact::{ContactModel, HertzMindlin, Material, PairCoeffs};
+use crate::laws::contact::{ContactModel, Epsd, HertzMindlin, Material, PairCoeffs};
+use crate::laws::fluid::{normal_pair, ou_step, turbulence_intensity};
 use glam::DVec3;
 use rayon::prelude::*;
 use std::time::Instant;
@@ -75,6 +76,62 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     pub times: StageTimes,
     /// Whether the list must be rebuilt before the next step.
     pub force_rebuild: bool,
+    /// Turbulent fluctuations (`flow.turbulence`), if on.
+    pub(crate) turbulence: Option<Turbulence>,
+    /// Rolling resistance (`contact.rolling_friction` > 0), if on.
+    pub(crate) rolling: Option<Epsd>,
+    /// Rolling torque on i of each pair, N m (empty without rolling).
+    pub(crate) roll_out: Vec<DVec3>,
+    /// Stand-in for the wall's rolling springs when rolling is off.
+    pub(crate) no_rolling: Vec<DVec3>,
+}
+
+/// The constants of the Ornstein-Uhlenbeck fluctuations.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Turbulence {
+    /// Flow depth in the intensities, m.
+    pub depth: f64,
+    /// Shear velocity, m/s.
+    pub u_tau: f64,
+    /// Memory per step `exp(-dt / T_L)`.
+    pub a: f64,
+    /// Key of the counter-based normal deviates (from the run's seed).
+    pub key: u64,
+}
+
+impl Turbulence {
+    /// Advance every free grain's fluctuation `u` by one step at centre
+    /// heights `z` (m) above ... the zero plane `z_zero` (m): for grain i the
+    /// deviates are those of counter `(step n + i)`, so the numbers depend on
+    /// the grain and the step only (any thread count, any resume point).
+    pub(crate) fn advance(
+        &self,
+        u: &mut [DVec3],
+        pos: &[DVec3],
+        fixed: &[bool],
+        z_zero: f64,
+        step: u64,
+    ) {
+        let n = u.len() as u64;
+        u.par_iter_mut()
+            .enumerate()
+            .with_min_len(512)
+            .for_each(|(i, ui)| {
+                if fixed[i] {
+                    *ui = DVec3::ZERO;
+                    return;
+                }
+                let s = turbulence_intensity(pos[i].z - z_zero, self.depth);
+                let c = 2 * (step.wrapping_mul(n).wrapping_add(i as u64));
+                let (x, y) = normal_pair(self.key, c);
+                let (z, _) = normal_pair(self.key, c + 1);
+                *ui = DVec3::new(
+                    ou_step(ui.x, self.a, self.u_tau * s[0], x),
+                    ou_step(ui.y, self.a, self.u_tau * s[1], y),
+                    ou_step(ui.z, self.a, self.u_tau * s[2], z),
+                );
+            });
+    }
 }
 
 /// The grains' material from a config.
@@ -100,6 +157,16 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     pub fn new(cfg: &Config, state: &State, contact: C, forcing: Forcing<F>) -> Self {
         let n = state.len();
         let drag = forcing.drag();
+        let turbulence = forcing.turbulence().map(|(depth, t_l)| Turbulence {
+            depth,
+            u_tau: forcing.flow.u_tau(),
+            a: libm::exp(-cfg.time.dt / t_l),
+            key: cfg.seed ^ 0x7475_7262_756c_656e, // "turbulen"
+        });
+        let rolling = (cfg.contact.rolling_friction > 0.0).then_some(Epsd {
+            mu_r: cfg.contact.rolling_friction,
+            eta_r: cfg.contact.rolling_damping,
+        });
         let mut s = Stepper {
             contact,
             forcing,
@@ -136,6 +203,10 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             kernel: KernelPath::detect(),
             times: StageTimes::default(),
             force_rebuild: true,
+            turbulence,
+            rolling,
+            roll_out: Vec::new(),
+            no_rolling: Vec::new(),
         };
         s.set_properties(state);
         s
@@ -225,6 +296,12 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             self.out.resize(self.nl.pairs.len(), PairOut::default());
             self.rk_pairs
                 .resize(self.nl.pairs.len(), Rk4Hist::default());
+            if self.rolling.is_some() {
+                self.roll_out.resize(self.nl.pairs.len(), DVec3::ZERO);
+                state
+                    .rolling
+                    .rekey(self.nl.pairs.iter().map(|p| (p.i, p.j)));
+            }
             self.force_rebuild = false;
         }
         self.times.add(Stage::Neighbor, t0.elapsed());
@@ -249,7 +326,9 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             force,
             torque,
             contacts,
+            rolling,
             flow,
+            fluctuation,
             ..
         } = state;
         let k = Kinematics {
@@ -258,12 +337,25 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             omega,
             radius,
             fixed,
+            fluctuation,
         };
-        self.eval(&k, contacts, *flow, mode, force, torque)
+        self.eval(&k, contacts, rolling, *flow, mode, force, torque)
     }
 
     /// Advance one time step.
     pub fn step(&mut self, state: &mut State) -> StepStats {
+        if let (Some(t), true) = (self.turbulence, state.flow.drag_on) {
+            let t0 = Instant::now();
+            state.fluctuation.resize(state.len(), DVec3::ZERO);
+            t.advance(
+                &mut state.fluctuation,
+                &state.pos,
+                &state.fixed,
+                state.flow.z_zero,
+                state.step,
+            );
+            self.times.add(Stage::Fluid, t0.elapsed());
+        }
         let stats = match self.integrator {
             IntegratorKind::Verlet => self.step_verlet(state),
             IntegratorKind::Rk4 => self.step_rk4(state),
@@ -384,8 +476,17 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 omega: &state.omega,
                 radius: &state.radius,
                 fixed: &state.fixed,
+                fluctuation: &state.fluctuation,
             };
-            let st_s = self.eval(&k, &mut state.contacts, state.flow, mode, &mut sf, &mut st);
+            let st_s = self.eval(
+                &k,
+                &mut state.contacts,
+                &mut state.rolling,
+                state.flow,
+                mode,
+                &mut sf,
+                &mut st,
+            );
             if s == 0 {
                 stats = st_s;
                 // the force at the start of the step is the state's force
@@ -445,5 +546,74 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             }
         }
         best
+    }
+}
+
+#[cfg(test)]
+mod turbulence_tests {
+    use super::Turbulence;
+    use glam::DVec3;
+
+    /// rms and lag-T_L autocorrelation of the sampled fluctuations of many
+    /// grains at one height against the inputs: intensity (2.30, 1.63, 1.27)
+    /// u_tau exp(-h/depth) and correlation exp(-1) at one integral time.
+    #[test]
+    fn sampled_fluctuations_have_the_nezu_nakagawa_rms_and_the_integral_time() {
+        let (n, dt, t_l, u_tau, depth, h): (usize, f64, f64, f64, f64, f64) =
+            (2000, 1e-4, 1e-2, 0.1, 0.14, 0.02);
+        let lag = (t_l / dt) as usize; // 100 steps
+        let t = Turbulence {
+            depth,
+            u_tau,
+            a: (-dt / t_l).exp(),
+            key: 42,
+        };
+        let pos = vec![DVec3::new(0.0, 0.0, h); n];
+        let fixed = vec![false; n];
+        let mut u = vec![DVec3::ZERO; n];
+        let (spin, steps) = (5 * lag, 3000);
+        let mut hist: Vec<Vec<DVec3>> = Vec::new();
+        for s in 0..(spin + steps) as u64 {
+            t.advance(&mut u, &pos, &fixed, 0.0, s);
+            if s as usize >= spin {
+                hist.push(u.clone());
+            }
+        }
+        let e = (-h / depth).exp();
+        let want = [2.30 * e * u_tau, 1.63 * e * u_tau, 1.27 * e * u_tau];
+        for (c, want) in want.into_iter().enumerate() {
+            let comp = |v: &DVec3| v.to_array()[c];
+            let m: f64 = hist.iter().flatten().map(comp).sum::<f64>() / (n * steps) as f64;
+            let var: f64 =
+                hist.iter().flatten().map(|v| comp(v).powi(2)).sum::<f64>() / (n * steps) as f64;
+            let rms = var.sqrt();
+            assert!(m.abs() < 0.02 * want, "component {c}: mean {m}");
+            assert!(
+                (rms / want - 1.0).abs() < 0.02,
+                "component {c}: rms {rms}, want {want}"
+            );
+            let mut cov = 0.0;
+            for k in 0..steps - lag {
+                for (a, b) in hist[k].iter().zip(&hist[k + lag]) {
+                    cov += comp(a) * comp(b);
+                }
+            }
+            let rho = cov / ((steps - lag) * n) as f64 / var;
+            assert!(
+                (rho - (-1f64).exp()).abs() < 0.02,
+                "component {c}: rho(T_L) = {rho}"
+            );
+        }
+        // below the zero plane and for fixed grains: none
+        let mut u = vec![DVec3::ONE; 2];
+        t.advance(
+            &mut u,
+            &[DVec3::new(0.0, 0.0, -0.01), DVec3::ZERO],
+            &[false, true],
+            0.0,
+            0,
+        );
+        assert_eq!(u[1], DVec3::ZERO);
+        assert!((u[0] - t.a * DVec3::ONE).length() < 1e-15);
     }
 }

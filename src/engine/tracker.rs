@@ -127,6 +127,7 @@ mod tests {
             nu: 1e-6,
             drag: true,
             still: false,
+            lift: 0.0,
         };
         let p = DVec3::new(0.0, 0.0, 0.02);
         let uf = flow.velocity(p.z, 0.0); // 0.1/0.41 ln(21) = 0.7426 m/s

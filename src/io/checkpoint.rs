@@ -22,7 +22,8 @@ use std::path::{Path, PathBuf};
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8; 9] = b"BEDLOADCK";
 /// Version of the checkpoint format this build reads and writes.
-pub const FORMAT_VERSION: u32 = 2;
+/// (2: the state with its contact history; 3: the state gained `fluctuation`.)
+pub const FORMAT_VERSION: u32 = 3;
 const HEADER_LEN: usize = 9 + 4 + 8 + 8 + 8;
 
 /// File name of the latest checkpoint in a run directory.

@@ -12,7 +12,8 @@
 //!   spring `s` kept per contact, capped at `mu |F_n|`; when capped, `s` is
 //!   reset so that the spring and damper reproduce the capped force exactly
 //!   (`s = -(F_t + eta_t delta^(1/4) v_t)/(k_t delta^(1/2))`, as in LAMMPS);
-//! * rolling resistance ([`Rolling`], default [`NoRolling`], the paper's).
+//! * rolling resistance ([`Rolling`], default [`NoRolling`], the paper's;
+//!   [`Epsd`] beyond the paper).
 //!
 //! with `k_n = 4/3 sqrt(r_eff) E_eff`, `k_t = 8 sqrt(r_eff) G_eff`,
 //! `eta_n = alpha sqrt(m_eff k_n)`, `eta_t = alpha sqrt(m_eff k_t)`
@@ -244,8 +245,10 @@ impl Tangential for MindlinCoulomb {
 pub trait Rolling: Copy + Send + Sync + 'static {
     /// Whether the model adds anything (lets the loop skip the call).
     const ACTIVE: bool;
-    /// Rolling-resistance torque on i, N m.
-    fn torque(&self, fn_mag: f64, r_eff: f64, omega_rel: DVec3) -> DVec3;
+    /// Rolling-resistance torque on i (N m; j takes the opposite) of a
+    /// contact with normal `n` and rolling spring `spring` (N m), and the
+    /// spring after this evaluation.
+    fn torque(&self, spring: DVec3, n: DVec3, c: &RollingContact) -> (DVec3, DVec3);
 }
 
 /// No rolling resistance (the paper's model).
@@ -255,8 +258,8 @@ pub struct NoRolling;
 impl Rolling for NoRolling {
     const ACTIVE: bool = false;
     #[inline(always)]
-    fn torque(&self, _: f64, _: f64, _: DVec3) -> DVec3 {
-        DVec3::ZERO
+    fn torque(&self, _: DVec3, _: DVec3, _: &RollingContact) -> (DVec3, DVec3) {
+        (DVec3::ZERO, DVec3::ZERO)
     }
 }
 
@@ -292,6 +295,62 @@ pub trait ContactModel: Sync + Send {
     /// ([`HertzMindlin`]), which has a vectorised kernel; `None` otherwise.
     fn paper_law(&self) -> Option<(f64, bool)> {
         None
+    }
+}
+
+/// What the rolling resistance of one contact sees.
+#[derive(Debug, Clone, Copy)]
+pub struct RollingContact {
+    /// Normal force F_n, N (clamped at 0).
+    pub fn_mag: f64,
+    /// Tangent normal stiffness dF_n/d(delta), N/m.
+    pub kn: f64,
+    /// Effective rolling radius R_r = r_i r_j / (r_i + r_j) (r_i at a wall), m.
+    pub r_r: f64,
+    /// Equivalent rolling inertia I_r = [1/(I_i + m_i r_i^2) + 1/(I_j + m_j r_j^2)]^-1, kg m^2.
+    pub i_r: f64,
+    /// Relative angular velocity of i with respect to j in the contact plane, rad/s.
+    pub omega: DVec3,
+    /// Time over which to advance the spring, s (0: evaluate only).
+    pub dt: f64,
+}
+
+/// Elastic-plastic spring-dashpot rolling resistance (model C of Ai, Chen,
+/// Rotter & Ooi 2011, Powder Technology 206): a rolling spring
+/// `M_k <- M_k - k_r omega dt`, `k_r = 2.25 k_n mu_r^2 R_r^2`, capped at
+/// `M_max = mu_r R_r F_n`, plus a dashpot `-eta_r 2 sqrt(I_r k_r) omega`
+/// while the spring is below the cap. `mu_r` (-) is a shape proxy: the lever,
+/// in rolling radii, at which the normal force resists rolling. A grain
+/// rolling at full mobilisation feels the constant torque `M_max`; one on a
+/// slope with `tan(theta) < mu_r R_r / r` stays at rest (the spring holds it,
+/// unlike the constant-torque model, which creeps).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Epsd {
+    /// Rolling friction coefficient mu_r (-).
+    pub mu_r: f64,
+    /// Rolling damping ratio eta_r (-).
+    pub eta_r: f64,
+}
+
+impl Rolling for Epsd {
+    const ACTIVE: bool = true;
+    #[inline(always)]
+    fn torque(&self, spring: DVec3, n: DVec3, c: &RollingContact) -> (DVec3, DVec3) {
+        let m_max = self.mu_r * c.r_r * c.fn_mag.max(0.0);
+        let k_r = 2.25 * c.kn * self.mu_r * self.mu_r * c.r_r * c.r_r;
+        let mut mk = rotate_into_plane(spring, n) - (k_r * c.dt) * c.omega;
+        let len = mk.length();
+        if len >= m_max {
+            mk = if len > 0.0 {
+                mk * (m_max / len)
+            } else {
+                DVec3::ZERO
+            };
+            (mk, mk)
+        } else {
+            let cr = self.eta_r * 2.0 * (c.i_r * k_r).sqrt();
+            (mk - cr * c.omega, mk)
+        }
     }
 }
 
