@@ -83,7 +83,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "contact.rolling_damping",
-        "rolling damping ratio eta_r of that model's dashpot, in [0, 1]",
+        "rolling damping ratio eta_r of the rolling-resistance dashpot (used when rolling_friction > 0), in [0, 1]",
     ),
     (
         "flow",
