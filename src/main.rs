@@ -38,7 +38,8 @@ enum Cmd {
         /// Override a config key, e.g. --set flow.tau_star=0.09 (repeatable).
         #[arg(long = "set", value_name = "KEY=VALUE")]
         set: Vec<String>,
-        /// Worker threads (default: all cores). Results do not depend on it.
+        /// Worker threads [default: $BEDLOAD_THREADS, else $RAYON_NUM_THREADS,
+        /// else $SLURM_CPUS_PER_TASK, else all cores]. Results do not depend on it.
         #[arg(long)]
         threads: Option<usize>,
         /// Overwrite an existing run directory.
@@ -56,7 +57,8 @@ enum Cmd {
     Resume {
         /// The run directory (holds config.toml, manifest.json, checkpoint.bin).
         dir: PathBuf,
-        /// Worker threads (default: all cores). Results do not depend on it.
+        /// Worker threads [default: $BEDLOAD_THREADS, else $RAYON_NUM_THREADS,
+        /// else $SLURM_CPUS_PER_TASK, else all cores]. Results do not depend on it.
         #[arg(long)]
         threads: Option<usize>,
         /// No progress bar or progress lines.
@@ -110,15 +112,9 @@ fn exit_code(e: &anyhow::Error) -> i32 {
     1
 }
 
+/// The global thread pool, sized by [`cli::threads::choose`].
 fn setup_threads(threads: Option<usize>) -> Result<usize> {
-    let n = threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
-    if n == 0 {
-        return Err(InputError::Other("--threads must be >= 1".into()).into());
-    }
+    let n = cli::threads::choose(threads)?.n;
     rayon::ThreadPoolBuilder::new()
         .num_threads(n)
         .build_global()
@@ -171,7 +167,10 @@ fn main() {
         Cmd::Export { what } => commands::export(what),
     };
     if let Err(e) = res {
-        if let Some(re) = e.downcast_ref::<RunError>() {
+        if let Some(RunError::Interrupted) = e.downcast_ref::<RunError>() {
+            // with what to do next (the context)
+            eprintln!("error: {e:#}");
+        } else if let Some(re) = e.downcast_ref::<RunError>() {
             // its message already holds the OS error
             eprintln!("error: {re}");
         } else {
@@ -200,6 +199,7 @@ fn cmd_run(
         command: std::env::args().collect::<Vec<_>>().join(" "),
         stop: Some(stop_flag(quiet)),
         scale_note: cfg.window_note(preset_or_config),
+        stop_after_bed: false,
     };
     if !quiet {
         progress::eline(&format!(
@@ -258,6 +258,7 @@ fn cmd_resume(
         command: std::env::args().collect::<Vec<_>>().join(" "),
         stop: Some(stop_flag(quiet)),
         scale_note: None,
+        stop_after_bed: false,
     };
     if !quiet {
         progress::eline(&format!(

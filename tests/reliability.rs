@@ -68,6 +68,7 @@ fn opts(stop: Option<Arc<AtomicBool>>) -> RunOptions {
         command: "test".into(),
         stop,
         scale_note: None,
+        stop_after_bed: false,
     }
 }
 

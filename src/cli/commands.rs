@@ -16,7 +16,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-fn input(msg: impl Into<String>) -> anyhow::Error {
+/// A bad-input error (exit status 2).
+pub(crate) fn input(msg: impl Into<String>) -> anyhow::Error {
     InputError::Other(msg.into()).into()
 }
 
@@ -68,6 +69,38 @@ pub struct AnalysisArgs {
 }
 
 impl AnalysisArgs {
+    /// The options as given, as command-line words (for the job scripts of
+    /// `--slurm`): only those that differ from the defaults.
+    pub fn to_args(&self) -> Vec<String> {
+        let mut v = Vec::new();
+        let mut opt = |name: &str, x: Option<String>| {
+            if let Some(x) = x {
+                v.push(format!("--{name}"));
+                v.push(x);
+            }
+        };
+        let differs = |x: f64, d: f64| (x != d).then(|| x.to_string());
+        opt("t-start", self.t_start.map(|x| x.to_string()));
+        opt("window", self.window.map(|x| x.to_string()));
+        opt("a-u", differs(self.a_u, analysis::paper::A_U));
+        opt(
+            "tau-c-star",
+            differs(self.tau_c_star, analysis::paper::TAU_C_STAR),
+        );
+        opt("column-d50", differs(self.column_d50, 2.0));
+        opt("bins", (self.bins != 10).then(|| self.bins.to_string()));
+        opt("entrain-dt", differs(self.entrain_dt, 0.5));
+        opt(
+            "height",
+            (self.height == Height::Centre).then(|| "centre".to_string()),
+        );
+        opt("frame-time", self.frame_time.map(|x| x.to_string()));
+        if self.no_figures {
+            v.push("--no-figures".into());
+        }
+        v
+    }
+
     /// Validated parameters.
     pub fn params(&self) -> Result<AnalysisParams> {
         let pos = |name: &str, v: f64| -> Result<()> {
@@ -253,43 +286,82 @@ pub fn export(cmd: ExportCmd) -> Result<()> {
 #[command(group(ArgGroup::new("source").required(true).args(["sweep_file", "preset"])))]
 pub struct SweepArgs {
     /// Sweep file (TOML; format in docs/analysis.md)
-    sweep_file: Option<PathBuf>,
+    pub(crate) sweep_file: Option<PathBuf>,
     /// A built-in sweep instead of a file: `paper` (Table 2: runs 1-7, 3a, 3b)
     #[arg(long)]
-    preset: Option<String>,
+    pub(crate) preset: Option<String>,
     /// Sweep directory (one run directory per label, tables and figures)
     /// [default: runs/sweep-<name>]
     #[arg(long)]
-    out: Option<PathBuf>,
+    pub(crate) out: Option<PathBuf>,
     /// Multiply time.spinup and time.duration of every run by S (0 < S <= 1)
     /// for a quick look; overrides the file's `scale_run`; every output is
     /// marked as scaled
     #[arg(long, value_name = "S")]
-    scale_run: Option<f64>,
+    pub(crate) scale_run: Option<f64>,
     /// Runs at the same time (each gets threads / jobs threads)
     #[arg(long, value_name = "N", default_value_t = 1)]
-    jobs: usize,
-    /// Threads in all [default: all cores]
+    pub(crate) jobs: usize,
+    /// Threads in all [default: $BEDLOAD_THREADS, else $RAYON_NUM_THREADS,
+    /// else $SLURM_CPUS_PER_TASK, else all cores]
     #[arg(long, value_name = "N")]
-    threads: Option<usize>,
+    pub(crate) threads: Option<usize>,
     /// Override a config key of every run (repeatable; a run's own `set` wins)
     #[arg(long = "set", value_name = "KEY=VALUE")]
-    set: Vec<String>,
-    /// Print the plan (what would run, which bed each uses) and stop
+    pub(crate) set: Vec<String>,
+    /// Print the plan (what would run, which bed each uses) and stop; with
+    /// --slurm: write the job scripts, submit nothing
     #[arg(long)]
-    dry_run: bool,
+    pub(crate) dry_run: bool,
     /// Redo the finished runs made with other options than the sweep asks
     /// for now (by default they are kept, and marked STALE in the tables)
     #[arg(long)]
-    force: bool,
+    pub(crate) force: bool,
     /// Redo every run, finished or not
     #[arg(long, conflicts_with = "force")]
-    redo_all: bool,
+    pub(crate) redo_all: bool,
+    /// Submit the sweep to SLURM (docs/cluster.md): a settle job, a job
+    /// array of one task per unfinished run, an aggregate job; the scripts
+    /// are written to SWEEP_DIR/slurm/
+    #[arg(long, conflicts_with_all = ["force", "redo_all", "jobs", "stage"])]
+    pub(crate) slurm: bool,
+    /// With --slurm: the partition of every job [default: slurm.partition]
+    #[arg(long, value_name = "NAME", requires = "slurm")]
+    pub(crate) partition: Option<String>,
+    /// With --slurm: the account of every job [default: slurm.account]
+    #[arg(long, value_name = "NAME", requires = "slurm")]
+    pub(crate) account: Option<String>,
+    /// With --slurm: the time limit of each run task, e.g. 12:00:00
+    /// [default: slurm.time, else the partition's]
+    #[arg(long, value_name = "LIMIT", requires = "slurm")]
+    pub(crate) time: Option<String>,
+    /// With --slurm: CPUs (and threads) of each job [default:
+    /// slurm.cpus_per_task, else 1]
+    #[arg(long, value_name = "N", requires = "slurm")]
+    pub(crate) cpus_per_task: Option<u32>,
+    /// With --slurm: array tasks running at the same time [default:
+    /// slurm.throttle, else no limit]
+    #[arg(long, value_name = "K", requires = "slurm")]
+    pub(crate) throttle: Option<u32>,
+    /// With --slurm: seconds before the time limit at which a job is told
+    /// to checkpoint and stop [default: slurm.signal_lead, else from the
+    /// runs' expected wall time per output frame, at least 120]
+    #[arg(long, value_name = "S", requires = "slurm")]
+    pub(crate) signal_lead: Option<u32>,
+    /// One stage of a sweep submitted with --slurm, as its job script runs
+    /// it: `settle` (the shared beds), `run` (the run --index N),
+    /// `aggregate` (tables and figures of the finished runs)
+    #[arg(long, value_enum, conflicts_with_all = ["force", "redo_all", "dry_run"])]
+    pub(crate) stage: Option<super::slurm::StageArg>,
+    /// With --stage run: the run's place in the sweep (0-based; the array
+    /// task id)
+    #[arg(long, value_name = "N")]
+    pub(crate) index: Option<usize>,
     #[command(flatten)]
-    analysis: AnalysisArgs,
+    pub(crate) analysis: AnalysisArgs,
 }
 
-fn load_spec(a: &SweepArgs) -> Result<(SweepSpec, PathBuf)> {
+pub(crate) fn load_spec(a: &SweepArgs) -> Result<(SweepSpec, PathBuf)> {
     if let Some(name) = &a.preset {
         let spec = SweepSpec::builtin(name).ok_or_else(|| {
             input(format!(
@@ -317,8 +389,8 @@ fn load_spec(a: &SweepArgs) -> Result<(SweepSpec, PathBuf)> {
 }
 
 /// Prints what the sweep does, one stderr line per event.
-struct SweepPrinter {
-    n: usize,
+pub(crate) struct SweepPrinter {
+    pub(crate) n: usize,
 }
 
 impl SweepPrinter {
@@ -379,7 +451,7 @@ impl SweepObserver for SweepPrinter {
 }
 
 /// The plan, one stderr line per run.
-fn print_plan(tasks: &[Task]) {
+pub(crate) fn print_plan(tasks: &[Task]) {
     let n = tasks.len();
     for (i, t) in tasks.iter().enumerate() {
         let what = match t.state {
@@ -459,25 +531,39 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     }
     let n = tasks.len();
     let to_run = tasks.iter().filter(|t| !t.finished).count();
-    let total_threads = a.threads.unwrap_or_else(|| {
-        std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1)
-    });
-    let jobs = a.jobs.min(to_run).max(1);
+    let total_threads = super::threads::choose(a.threads)?.n;
+    if let Some(stage) = a.stage {
+        return super::slurm::stage(&a, stage, &spec, &tasks, &sweep_dir, params, total_threads);
+    }
+    let jobs = if a.slurm {
+        1
+    } else {
+        a.jobs.min(to_run).max(1)
+    };
     let per_run = (total_threads / jobs).max(1);
+    let how = if a.slurm {
+        "one SLURM job per run".to_string()
+    } else {
+        format!("{jobs} at a time, {per_run} thread(s) each")
+    };
     eprintln!(
-        "bedload sweep `{}`: {n} runs ({} finished, {to_run} to run) in {}; {jobs} at a time, {per_run} thread(s) each{}",
+        "bedload sweep `{}`: {n} runs ({} finished, {to_run} to run) in {}; {how}{}",
         spec.name,
         n - to_run,
         sweep_dir.display(),
-        match (scale, tasks.iter().filter(|t| t.scale_note.is_some()).count()) {
+        match (
+            scale,
+            tasks.iter().filter(|t| t.scale_note.is_some()).count()
+        ) {
             (Some(s), _) => format!("; SCALED: t_s and T x {s}"),
             (None, 0) => String::new(),
             (None, k) => format!("; {k} run(s) with a changed window (marked in every output)"),
         }
     );
     print_plan(&tasks);
+    if a.slurm {
+        return super::slurm::submit(&a, &spec, &spec_dir, &tasks, &sweep_dir);
+    }
     if a.dry_run {
         super::estimate::print_sweep_plan(
             tasks.iter().map(|t| (t.label.as_str(), &t.cfg, t.finished)),
@@ -499,6 +585,21 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         stop,
     };
     let report = sweep::run_sweep(&spec, &tasks, &sweep_dir, &opts, &SweepPrinter { n })?;
+    print_report(&report, n, &sweep_dir, t_all)?;
+    if report.interrupted {
+        return Err(anyhow::Error::from(RunError::Interrupted)
+            .context("sweep stopped; run the same command again to resume it"));
+    }
+    fail_on_failed(&report, n)
+}
+
+/// The tables, the fit and the final line of a sweep, on stdout.
+pub(crate) fn print_report(
+    report: &sweep::SweepReport,
+    n: usize,
+    sweep_dir: &Path,
+    t_all: Instant,
+) -> Result<()> {
     if let Some(agg) = &report.aggregate {
         if let Ok(t) = std::fs::read_to_string(sweep_dir.join("table3.md")) {
             println!("{t}");
@@ -519,10 +620,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             sweep_dir.display()
         );
     }
-    if report.interrupted {
-        return Err(anyhow::Error::from(RunError::Interrupted)
-            .context("sweep stopped; run the same command again to resume it"));
-    }
+    Ok(())
+}
+
+/// An error listing the runs that failed or were not run, if any.
+pub(crate) fn fail_on_failed(report: &sweep::SweepReport, n: usize) -> Result<()> {
     if !report.failed.is_empty() {
         anyhow::bail!(
             "{} of {n} runs failed:\n  {}",

@@ -84,15 +84,37 @@ pub fn calibrate(threads: usize) -> Rate {
                 "measured now: {verlet:.2e} (Verlet) and {rk4:.2e} (RK4) particle-steps/s on {threads} thread(s), a few hundred steps on bench/bed-3000.csv with the fluid on"
             ),
         },
-        None => Rate {
-            verlet: DOC_RATE.0,
-            rk4: DOC_RATE.1,
-            source: format!(
-                "bench/bed-3000.csv not found: rates of docs/performance.md, {:.2e} (Verlet) and {:.2e} (RK4) particle-steps/s on one thread",
-                DOC_RATE.0, DOC_RATE.1
-            ),
-        },
+        None => {
+            let mut r = documented();
+            r.source = format!("bench/bed-3000.csv not found: {}", r.source);
+            r
+        }
     }
+}
+
+/// The rates of docs/performance.md (one thread, quiet machine): a
+/// conservative estimate for a machine not measured.
+pub fn documented() -> Rate {
+    Rate {
+        verlet: DOC_RATE.0,
+        rk4: DOC_RATE.1,
+        source: format!(
+            "rates of docs/performance.md, {:.2e} (Verlet) and {:.2e} (RK4) particle-steps/s on one thread",
+            DOC_RATE.0, DOC_RATE.1
+        ),
+    }
+}
+
+/// Expected wall seconds of one output frame of the flow (one thread, the
+/// documented rates): how long a run may take to reach its next checkpoint
+/// after it was told to stop.
+pub fn frame_seconds(cfg: &Config) -> f64 {
+    let r = documented();
+    let rate = match cfg.time.integrator {
+        IntegratorKind::Verlet => r.verlet,
+        IntegratorKind::Rk4 => r.rk4,
+    };
+    cfg.time.output_interval / cfg.time.dt * cfg.particles.n as f64 / rate
 }
 
 /// Steps of a run: settling (assumed [`SETTLE_TIME`] for a filled bed, the

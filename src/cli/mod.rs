@@ -1,9 +1,11 @@
 //! The command-line front end's modules (the binary only): the analysis,
-//! export and sweep commands, the benchmark, the progress display, the
-//! wall-time estimates and the run summary's bed level.
+//! export and sweep commands (and the sweep's SLURM submission and stages), the benchmark, the progress display, the
+//! wall-time estimates, the run summary's bed level and the thread count.
 
 pub mod bench;
 pub mod commands;
 pub mod estimate;
 pub mod progress;
+pub mod slurm;
 pub mod summary;
+pub mod threads;

@@ -1,9 +1,10 @@
 //! Files: the run directory, its manifest and its data in memory
 //! ([`rundir`]), the time series and the snapshots ([`output`]), NumPy
 //! `.npy` files ([`npy`]), checkpoints ([`checkpoint`]) and the ParaView
-//! export ([`vtk`]). `io` imports nothing from `analysis`.
+//! export ([`vtk`]), the run lock ([`lock`]). `io` imports nothing from `analysis`.
 
 pub mod checkpoint;
+pub mod lock;
 pub mod npy;
 pub mod output;
 pub mod rundir;

@@ -113,7 +113,7 @@ pub(crate) fn run_phases(
         // checkpoint at the start of the flow (end of settle)
         forced_rebuild(&mut stepper, st);
         write_checkpoint(ses, st, manifest, None)?;
-        if ses.stop_requested() {
+        if ses.stop_requested() || ses.stop_after_bed() {
             return Err(RunError::Interrupted);
         }
     }

@@ -7,6 +7,7 @@ use crate::engine::stage::{Stage, StageTimes};
 use crate::engine::state::{Phase, State};
 use crate::error::{InputError, RunError};
 use crate::io::checkpoint;
+use crate::io::lock::{self, RunLock};
 use crate::io::output::{self, Manifest, RunPaths, Status};
 use crate::laws::sizes;
 use crate::protocol::checks::check_dt;
@@ -33,6 +34,10 @@ pub struct RunOptions {
     pub stop: Option<Arc<AtomicBool>>,
     /// Recorded as the manifest's `scale_note` (a scaled-down run).
     pub scale_note: Option<String>,
+    /// Stop once the bed is saved, at the checkpoint taken at the start of
+    /// the flow (status `interrupted`; `resume` continues it bit for bit):
+    /// the settle stage of a sweep on a cluster.
+    pub stop_after_bed: bool,
 }
 
 /// What stays fixed during one session of a run (a `run` or a `resume`).
@@ -57,34 +62,35 @@ impl Session<'_> {
             .map(|s| s.load(Ordering::Relaxed))
             .unwrap_or(false)
     }
+    /// Stop at the checkpoint at the start of the flow (the bed is saved).
+    pub(crate) fn stop_after_bed(&self) -> bool {
+        self.opts.stop_after_bed
+    }
     pub(crate) fn wall_seconds(&self) -> f64 {
         self.wall_before + self.t_wall.elapsed().as_secs_f64()
     }
 }
 
-/// Name of the lock file that holds the process id of the process writing a
-/// run directory.
-const LOCK_FILE: &str = "run.lock";
-
-/// True when the process `pid` exists (Linux `/proc`; elsewhere: unknown, false).
-fn process_alive(pid: u32) -> bool {
-    pid != std::process::id() && Path::new(&format!("/proc/{pid}")).exists()
-}
-
-/// Refuse a run directory that another live process is writing.
-fn check_not_running(dir: &Path) -> Result<(), InputError> {
-    if let Ok(s) = std::fs::read_to_string(dir.join(LOCK_FILE)) {
-        if let Ok(pid) = s.trim().parse::<u32>() {
-            if process_alive(pid) {
-                return Err(InputError::Other(format!(
-                    "run directory {} is in use by process {pid} (see {}); stop that process first, or remove the lock file if it is not bedload",
-                    dir.display(),
-                    dir.join(LOCK_FILE).display()
-                )));
-            }
+/// Refuse a run directory that another live process is writing (the rule:
+/// [`crate::io::lock`]); a stale lock is taken over, with a note.
+fn check_not_running(dir: &Path, obs: &mut dyn Observer) -> Result<(), InputError> {
+    match lock::check(dir) {
+        lock::Verdict::Free => Ok(()),
+        lock::Verdict::Stale(why) => {
+            let msg = format!(
+                "taking over {}: its lock is stale ({why})",
+                dir.join(lock::LOCK_FILE).display()
+            );
+            tracing::warn!("{msg}");
+            obs.note(&msg);
+            Ok(())
         }
+        lock::Verdict::Live(why) => Err(InputError::Other(format!(
+            "run directory {} is in use: {why} (see {}); stop that process first, or remove the lock file if it is not bedload",
+            dir.display(),
+            dir.join(lock::LOCK_FILE).display()
+        ))),
     }
-    Ok(())
 }
 
 /// Run a whole simulation into `dir`.
@@ -103,7 +109,7 @@ pub fn run(
         ))
         .into());
     }
-    check_not_running(dir)?;
+    check_not_running(dir, obs)?;
     // Build the initial state before touching the directory, so that bad
     // input leaves nothing half-written.
     let (mut st, bed_source) = initial_state(cfg)?;
@@ -176,11 +182,7 @@ pub fn run(
         bed_source,
         scale_note: opts.scale_note.clone(),
     };
-    output::atomic_write(
-        &dir.join(LOCK_FILE),
-        std::process::id().to_string().as_bytes(),
-    )
-    .map_err(|e| RunError::io(dir.join(LOCK_FILE), e))?;
+    let guard = RunLock::acquire(dir).map_err(|e| RunError::io(dir.join(lock::LOCK_FILE), e))?;
     manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
     let ses = Session {
         cfg,
@@ -192,7 +194,7 @@ pub fn run(
         start_step: 0,
     };
     let result = run_phases(&ses, &mut st, &mut manifest, obs, false);
-    finish(&ses, &st, &mut manifest, result)
+    finish(&ses, &st, &mut manifest, result, guard)
 }
 
 /// Record the outcome of a session in the manifest (the status always tells
@@ -202,6 +204,7 @@ fn finish(
     st: &State,
     manifest: &mut Manifest,
     result: Result<(StageTimes, u64), RunError>,
+    lock: RunLock,
 ) -> Result<RunSummary, RunError> {
     let dir = &ses.paths.dir;
     manifest.wall_seconds = ses.wall_seconds();
@@ -212,6 +215,13 @@ fn finish(
         Ok(_) => {
             manifest.status = Status::Finished;
             manifest.reason = None;
+        }
+        Err(RunError::Interrupted) if ses.opts.stop_after_bed && !ses.stop_requested() => {
+            manifest.status = Status::Interrupted;
+            manifest.reason = Some(format!(
+                "stopped after saving the bed (the settle stage of a sweep); checkpoint written at the start of the flow; continue with `bedload resume {}`",
+                dir.display()
+            ));
         }
         Err(RunError::Interrupted) => {
             manifest.status = Status::Interrupted;
@@ -226,7 +236,7 @@ fn finish(
         }
     }
     let written = manifest.write(dir);
-    let _ = std::fs::remove_file(dir.join(LOCK_FILE));
+    drop(lock);
     let (times, builds) = result?;
     written.map_err(|e| RunError::io(dir.join("manifest.json"), e))?;
     let _ = output::atomic_write(
@@ -280,7 +290,7 @@ pub fn resume(
     if manifest.status == Status::Finished {
         return summary_of_finished(&cfg, dir, &manifest);
     }
-    check_not_running(dir)?;
+    check_not_running(dir, obs)?;
     let config_hash = checkpoint::config_hash(&cfg.to_commented_toml());
     let (mut st, ck_hash, ck_path) = checkpoint::read_latest(dir)?;
     if ck_hash != config_hash {
@@ -303,11 +313,7 @@ pub fn resume(
     }
     check_outputs(&cfg, &paths, &st)?;
     // From here on the directory is ours.
-    output::atomic_write(
-        &dir.join(LOCK_FILE),
-        std::process::id().to_string().as_bytes(),
-    )
-    .map_err(|e| RunError::io(dir.join(LOCK_FILE), e))?;
+    let guard = RunLock::acquire(dir).map_err(|e| RunError::io(dir.join(lock::LOCK_FILE), e))?;
     manifest.status = Status::Running;
     manifest.reason = None;
     manifest.ended = None;
@@ -335,7 +341,7 @@ pub fn resume(
     manifest.settle_time = st.settle_time;
     manifest.fixed_particles = st.fixed.iter().filter(|&&f| f).count();
     let result = run_phases(&ses, &mut st, &mut manifest, obs, true);
-    finish(&ses, &st, &mut manifest, result)
+    finish(&ses, &st, &mut manifest, result, guard)
 }
 
 /// Check, before touching anything, that the outputs hold at least the

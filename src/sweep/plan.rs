@@ -57,6 +57,18 @@ pub struct Task {
 }
 
 impl Task {
+    /// Whether this run's `bed.csv` is final (for the runs that start from
+    /// it): the run is finished, or resumable (a checkpoint, which is taken
+    /// only once settling ended) with its `bed.csv` written.
+    pub fn bed_ready(&self) -> bool {
+        (self.finished || self.resumable) && self.dir.join("bed.csv").is_file()
+    }
+
+    /// Whether other runs of `tasks` start from this one's bed.
+    pub fn shares_bed(&self, idx: usize, tasks: &[Task]) -> bool {
+        tasks.iter().any(|t| t.bed_from == Some(idx))
+    }
+
     /// Where the run's bed comes from, in words (`tasks` is the whole plan).
     pub fn bed_description(&self, tasks: &[Task]) -> String {
         match self.bed_from {

@@ -146,7 +146,7 @@ impl Shared {
 /// saved (the flow phase starts right after `bed.csv` is written) and
 /// forwards the driver's notes.
 struct RunObs<'a> {
-    shared: &'a Shared,
+    shared: Option<&'a Shared>,
     idx: usize,
     task: &'a Task,
     obs: &'a dyn SweepObserver,
@@ -154,8 +154,8 @@ struct RunObs<'a> {
 
 impl Observer for RunObs<'_> {
     fn phase_started(&mut self, phase: Phase, _expected: f64) {
-        if phase == Phase::Flow {
-            self.shared.set_bed_ready(self.idx);
+        if let (Phase::Flow, Some(sh)) = (phase, self.shared) {
+            sh.set_bed_ready(self.idx);
         }
     }
     fn note(&mut self, msg: &str) {
@@ -164,7 +164,7 @@ impl Observer for RunObs<'_> {
 }
 
 /// The outcome a run will have if it succeeds.
-fn planned_outcome(t: &Task) -> RunOutcome {
+pub fn planned_outcome(t: &Task) -> RunOutcome {
     if t.finished {
         RunOutcome::Kept
     } else if t.resumable {
@@ -187,18 +187,9 @@ pub fn run_sweep(
     opts: &ScheduleOptions,
     obs: &dyn SweepObserver,
 ) -> Result<SweepReport> {
-    std::fs::create_dir_all(sweep_dir)
-        .map_err(|e| RunError::io(sweep_dir, e))
-        .context("sweep directory")?;
-    if let Ok(t) = toml::to_string(spec) {
-        let _ = atomic_write(&sweep_dir.join("sweep.toml"), t.as_bytes());
-    }
+    write_spec(spec, sweep_dir)?;
     let n = tasks.len();
-    let mut bed_ready = vec![false; n];
-    for (i, t) in tasks.iter().enumerate() {
-        // a resumable run's bed.csv is final: it is written once settling ends
-        bed_ready[i] = (t.finished || t.resumable) && t.dir.join("bed.csv").is_file();
-    }
+    let bed_ready: Vec<bool> = tasks.iter().map(Task::bed_ready).collect();
     let shared = Shared {
         states: Mutex::new((vec![TaskState::Pending; n], bed_ready)),
         cv: Condvar::new(),
@@ -219,39 +210,67 @@ pub fn run_sweep(
         }
     });
     let states = shared.lock().0.clone();
-    let mut report = SweepReport {
-        outcomes: Vec::with_capacity(n),
-        summaries: Vec::new(),
-        failed: Vec::new(),
-        aggregate: None,
-        interrupted: opts.stop.load(Ordering::Relaxed),
-    };
+    let mut summaries = Vec::new();
+    let mut done = Vec::with_capacity(n);
     for ((t, st), planned) in tasks.iter().zip(states).zip(outcomes) {
-        let outcome = match st {
+        done.push(match st {
             TaskState::Done(s) => {
-                report.summaries.push((t.label.clone(), *s));
+                summaries.push((t.label.clone(), *s));
                 planned
             }
             TaskState::Failed(e) if e.starts_with("not run") => RunOutcome::NotRun(e),
             TaskState::Failed(e) => RunOutcome::Failed(e),
             _ => RunOutcome::NotRun("not run".into()),
-        };
-        match &outcome {
-            RunOutcome::Failed(e) | RunOutcome::NotRun(e) => {
-                report.failed.push(format!("{}: {e}", t.label))
-            }
-            _ => {}
-        }
-        report.outcomes.push(outcome);
+        });
     }
-    write_record(tasks, &report.outcomes, sweep_dir)?;
+    let interrupted = opts.stop.load(Ordering::Relaxed);
+    conclude(tasks, done, summaries, sweep_dir, &opts.params, interrupted)
+}
+
+/// Create the sweep directory and write `sweep.toml` (the spec as run).
+pub fn write_spec(spec: &SweepSpec, sweep_dir: &Path) -> Result<()> {
+    std::fs::create_dir_all(sweep_dir)
+        .map_err(|e| RunError::io(sweep_dir, e))
+        .context("sweep directory")?;
+    if let Ok(t) = toml::to_string(spec) {
+        let _ = atomic_write(&sweep_dir.join("sweep.toml"), t.as_bytes());
+    }
+    Ok(())
+}
+
+/// The end of a sweep: `sweep.json` from the `outcomes` (plan order), then
+/// the aggregate (tables and figures) of the analysed runs' `summaries`.
+pub fn conclude(
+    tasks: &[Task],
+    outcomes: Vec<RunOutcome>,
+    summaries: Vec<(String, Summary)>,
+    sweep_dir: &Path,
+    params: &AnalysisParams,
+    interrupted: bool,
+) -> Result<SweepReport> {
+    let failed = tasks
+        .iter()
+        .zip(&outcomes)
+        .filter_map(|(t, o)| match o {
+            RunOutcome::Failed(e) | RunOutcome::NotRun(e) => Some(format!("{}: {e}", t.label)),
+            _ => None,
+        })
+        .collect();
+    write_record(tasks, &outcomes, sweep_dir)?;
+    let mut report = SweepReport {
+        outcomes,
+        summaries,
+        failed,
+        aggregate: None,
+        interrupted,
+    };
     if !report.summaries.is_empty() {
         report.aggregate = Some(
             analysis::aggregate_with(
                 &report.summaries,
                 sweep_dir,
                 &analysis::AggregateOptions {
-                    figures: opts.params.figures,
+                    figures: params.figures,
                     stale: tasks
                         .iter()
                         .filter(|t| t.state == PlanState::KeptDifferentConfig)
@@ -343,7 +362,7 @@ fn worker(
 ) {
     while let Some(i) = next_task(tasks, shared, &opts.stop) {
         let t = &tasks[i];
-        let result = pool.install(|| run_one(t, i, &outcomes[i], shared, opts, obs));
+        let result = pool.install(|| run_one(t, i, &outcomes[i], Some(shared), opts, obs));
         let mut g = shared.lock();
         match result {
             Ok(s) => {
@@ -366,26 +385,31 @@ fn worker(
     }
 }
 
+/// The options of a run of the sweep.
+fn run_options(t: &Task, opts: &ScheduleOptions, stop_after_bed: bool) -> RunOptions {
+    RunOptions {
+        force: true,
+        threads: opts.threads_per_run.max(1),
+        command: format!("{} [run {}]", opts.command, t.label),
+        stop: Some(opts.stop.clone()),
+        scale_note: t.scale_note.clone(),
+        stop_after_bed,
+    }
+}
+
 /// Run (or resume) one run unless it is kept, then analyse it.
 fn run_one(
     t: &Task,
     idx: usize,
     outcome: &RunOutcome,
-    shared: &Shared,
+    shared: Option<&Shared>,
     opts: &ScheduleOptions,
     obs: &dyn SweepObserver,
 ) -> Result<Summary> {
     let t0 = Instant::now();
-    let threads = opts.threads_per_run.max(1);
-    obs.run_started(idx, t, outcome, threads);
+    obs.run_started(idx, t, outcome, opts.threads_per_run.max(1));
     if !t.finished {
-        let ropts = RunOptions {
-            force: true,
-            threads,
-            command: format!("{} [run {}]", opts.command, t.label),
-            stop: Some(opts.stop.clone()),
-            scale_note: t.scale_note.clone(),
-        };
+        let ropts = run_options(t, opts, false);
         let mut robs = RunObs {
             shared,
             idx,
@@ -403,6 +427,140 @@ fn run_one(
         .with_context(|| format!("analysis of {}", t.dir.display()))?;
     obs.run_analysed(idx, t, &s, t0.elapsed().as_secs_f64());
     Ok(s)
+}
+
+/// Run (or resume) run `idx` of `tasks` alone, as one worker of
+/// [`run_sweep`] would, and analyse it; a kept run is only analysed. Its
+/// bed must be ready ([`Task::bed_ready`] of the run it starts from): the
+/// entry point of one task of a sweep on a cluster. Errors: as the run's
+/// (an interrupted run: [`RunError::Interrupted`], checkpoint written).
+pub fn run_task(
+    tasks: &[Task],
+    idx: usize,
+    opts: &ScheduleOptions,
+    obs: &dyn SweepObserver,
+) -> Result<Summary> {
+    let t = &tasks[idx];
+    if let Some(o) = t.bed_from.filter(|_| !t.finished) {
+        if !tasks[o].bed_ready() {
+            anyhow::bail!(
+                "run {} starts from the bed of run {}, which is not saved yet ({} has no final bed.csv): the settle stage has not run or failed",
+                t.label,
+                tasks[o].label,
+                tasks[o].dir.display()
+            );
+        }
+    }
+    run_one(t, idx, &planned_outcome(t), None, opts, obs)
+}
+
+/// Settle the beds other runs start from: each run of `tasks` that shares
+/// its bed and has none ready yet runs (or resumes) until its bed is saved
+/// and stops there, at the checkpoint at the start of its flow; its own
+/// task later continues it bit for bit. Returns the labels settled.
+/// Errors: the first run that fails (or the stop flag).
+pub fn settle_beds(
+    tasks: &[Task],
+    opts: &ScheduleOptions,
+    obs: &dyn SweepObserver,
+) -> Result<Vec<String>> {
+    let mut settled = Vec::new();
+    for (i, t) in tasks.iter().enumerate() {
+        if t.finished || t.bed_ready() || !t.shares_bed(i, tasks) {
+            continue;
+        }
+        obs.run_started(i, t, &planned_outcome(t), opts.threads_per_run.max(1));
+        let ropts = run_options(t, opts, true);
+        let mut robs = RunObs {
+            shared: None,
+            idx: i,
+            task: t,
+            obs,
+        };
+        let r = if t.resumable {
+            run::resume(&t.dir, &ropts, &mut robs)
+        } else {
+            run::run(&t.cfg, &t.dir, &ropts, &mut robs)
+        };
+        let saved = t.dir.join("bed.csv").is_file() && !opts.stop.load(Ordering::Relaxed);
+        match r {
+            Err(RunError::Interrupted) if saved => settled.push(t.label.clone()),
+            // settled in an earlier session: the flow start was passed
+            Ok(_) => settled.push(t.label.clone()),
+            Err(e) => {
+                let e = anyhow::Error::from(e).context(format!(
+                    "settling the bed of run {} in {}",
+                    t.label,
+                    t.dir.display()
+                ));
+                obs.run_failed(i, t, &format!("{e:#}"));
+                return Err(e);
+            }
+        }
+    }
+    Ok(settled)
+}
+
+/// Why an unfinished run has no result, from its manifest: the outcome to
+/// record for it when the sweep's runs ran elsewhere (as jobs).
+pub fn unfinished_outcome(t: &Task) -> RunOutcome {
+    use crate::io::rundir::{run_status, Manifest, Status};
+    match run_status(&t.dir) {
+        Ok(Some(Status::Interrupted)) => RunOutcome::NotRun(format!(
+            "not run to its end: interrupted (time limit, signal or a stopped settle stage); checkpoint in {}; submit the sweep again to continue it",
+            t.dir.display()
+        )),
+        Ok(Some(Status::Failed)) => RunOutcome::Failed(
+            Manifest::load(&t.dir)
+                .ok()
+                .and_then(|m| m.reason)
+                .unwrap_or_else(|| "failed (see its job's log)".into()),
+        ),
+        Ok(Some(Status::Running)) => RunOutcome::NotRun(format!(
+            "not run to its end: {} still says `running` (its job is running, or was killed without a checkpoint, e.g. a lost node); submit the sweep again to continue it",
+            t.dir.join("manifest.json").display()
+        )),
+        Ok(_) => RunOutcome::NotRun(
+            "not run: its job did not run (the settle stage failed, or the job was cancelled)".into(),
+        ),
+        Err(e) => RunOutcome::Failed(format!("{e:#}")),
+    }
+}
+
+/// The aggregate stage of a sweep whose runs ran elsewhere: analyse every
+/// finished run (as the local sweep analyses a kept one), record the others
+/// with [`unfinished_outcome`], and [`conclude`]. `planned`: the outcome
+/// each finished run was submitted for, by label (`started`, `resumed`...;
+/// default `kept`). Runs nothing.
+pub fn aggregate_only(
+    spec: &SweepSpec,
+    tasks: &[Task],
+    sweep_dir: &Path,
+    opts: &ScheduleOptions,
+    planned: &std::collections::BTreeMap<String, RunOutcome>,
+    obs: &dyn SweepObserver,
+) -> Result<SweepReport> {
+    write_spec(spec, sweep_dir)?;
+    let mut outcomes = Vec::with_capacity(tasks.len());
+    let mut summaries = Vec::new();
+    for (i, t) in tasks.iter().enumerate() {
+        if !t.finished {
+            outcomes.push(unfinished_outcome(t));
+            continue;
+        }
+        match run_one(t, i, &RunOutcome::Kept, None, opts, obs) {
+            Ok(s) => {
+                summaries.push((t.label.clone(), s));
+                outcomes.push(planned.get(&t.label).cloned().unwrap_or(RunOutcome::Kept));
+            }
+            Err(e) => {
+                let msg = format!("{e:#}");
+                obs.run_failed(i, t, &msg);
+                outcomes.push(RunOutcome::Failed(msg));
+            }
+        }
+    }
+    conclude(tasks, outcomes, summaries, sweep_dir, &opts.params, false)
 }
 
 #[cfg(test)]

@@ -60,6 +60,10 @@ pub struct SweepSpec {
     /// The runs (`[[run]]` tables).
     #[serde(rename = "run")]
     pub runs: Vec<SweepRun>,
+    /// How to submit it to a SLURM cluster (`bedload sweep --slurm`;
+    /// docs/cluster.md). Optional; changes no run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub slurm: Option<crate::sweep::slurm::SlurmSpec>,
 }
 
 /// One run to make.
@@ -140,6 +144,7 @@ impl SweepSpec {
                         set: BTreeMap::new(),
                     })
                     .collect(),
+                slurm: None,
             }),
             _ => None,
         }
@@ -163,6 +168,9 @@ impl SweepSpec {
             if !(f > 0.0) || !f.is_finite() {
                 bail!("`scale_run` = {f} must be positive");
             }
+        }
+        if let Some(s) = &self.slurm {
+            s.validate()?;
         }
         let mut seen = std::collections::BTreeSet::new();
         for r in &self.runs {
