@@ -182,3 +182,79 @@ fn blow_up_stops_the_run_with_a_diagnosis() {
         m["reason"]
     );
 }
+
+/// `sweep --slurm --dry-run` writes the job scripts (no SLURM needed): one
+/// array task per run with the throttle, the early signal, the stage
+/// commands, the dependencies; bad `[slurm]` keys exit 2 naming the key.
+#[test]
+fn slurm_dry_run_writes_the_job_scripts() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sweep = r#"
+version = 1
+name = "s"
+base = "demo"
+[[run]]
+label = "a"
+set = { "flow.tau_star" = 0.1 }
+[[run]]
+label = "b"
+set = { "flow.tau_star" = 0.2 }
+[slurm]
+partition = "short"
+time = "1:00:00"
+throttle = 1
+"#;
+    std::fs::write(d.join("s.toml"), sweep).unwrap();
+    let (code, out, err) = bedload(
+        &[
+            "sweep",
+            "s.toml",
+            "--out",
+            "sw",
+            "--slurm",
+            "--dry-run",
+            "--cpus-per-task",
+            "4",
+            "--signal-lead",
+            "300",
+            "--set",
+            "time.duration=0.5",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("nothing submitted"), "{out}");
+    let read = |f: &str| std::fs::read_to_string(d.join("sw/slurm").join(f)).unwrap();
+    let run = read("run.sh");
+    for want in [
+        "#SBATCH --array=0,1%1\n",
+        "#SBATCH --cpus-per-task=4\n",
+        "#SBATCH --partition=short\n",
+        "#SBATCH --time=1:00:00\n",
+        "#SBATCH --signal=B:TERM@300\n",
+        "#SBATCH --requeue\n",
+        "--set time.duration=0.5 --stage run --index \"$SLURM_ARRAY_TASK_ID\"\n",
+    ] {
+        assert!(run.contains(want), "run.sh lacks {want:?}:\n{run}");
+    }
+    // b starts from a's bed: a settle job, which the others wait for
+    assert!(read("settle.sh").contains("--stage settle\n"));
+    assert!(read("aggregate.sh").contains("--stage aggregate\n"));
+    let submit = read("submit.sh");
+    assert!(
+        submit.contains("--dependency=afterok:$settle run.sh"),
+        "{submit}"
+    );
+    assert!(
+        submit.contains("--dependency=afterok:$settle,afterany:$runs aggregate.sh"),
+        "{submit}"
+    );
+    // nothing is run
+    assert!(!d.join("sw/a").exists());
+    let bad = sweep.replace("throttle = 1", "throttle = 0");
+    std::fs::write(d.join("bad.toml"), bad).unwrap();
+    let (code, _, err) = bedload(&["sweep", "bad.toml", "--slurm", "--dry-run"], d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("slurm.throttle"), "{err}");
+}
