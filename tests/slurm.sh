@@ -261,11 +261,11 @@ say "2. a task stopped in mid-run by SIGTERM, then a resubmission"
 "$BIN" sweep "${ARGS[@]}" --out "$W/s2" --slurm >"$W/s2.log" 2>&1
 S=$(job_of settle_job "$W/s2") R=$(job_of run_job "$W/s2") A=$(job_of aggregate_job "$W/s2")
 rows() { [ -f "$1" ] && echo $(($(wc -l <"$1") - 1)) || echo 0; }
-for _ in $(seq 600); do
-    [ "$(rows "$W/s2/mid/series.csv")" -ge 5 ] && break
-    sleep 0.2
+for _ in $(seq 2400); do
+    [ "$(rows "$W/s2/mid/series.csv")" -ge 3 ] && break
+    sleep 0.05
 done
-[ "$(rows "$W/s2/mid/series.csv")" -ge 5 ] || fail "run mid never got going"
+[ "$(rows "$W/s2/mid/series.csv")" -ge 3 ] || fail "run mid never got going"
 grep -q '"status": "running"' "$W/s2/mid/manifest.json" || fail "run mid ended before it could be stopped"
 scancel --batch --signal=TERM "${R}_1"
 wait_jobs "$S" "$R" "$A"
