@@ -4,7 +4,7 @@
 use std::ops::Range;
 
 use super::stats::{self, GaussianFit, Histogram, LaplaceFit, MeanStd};
-use super::summary::{EntrainmentSummary, HeightRef};
+use super::summary::{EntrainTest, EntrainmentSummary, EventFrame, HeightRef, Stationary};
 use crate::io::rundir::RunData;
 
 /// One entrainment event.
@@ -46,15 +46,21 @@ pub fn lag_frames(time: &[f64], dt: f64, fallback: f64) -> usize {
     ((dt / interval).round() as usize).max(1)
 }
 
-/// Entrainment events (section 4.3, eq. 19). A non-fixed particle is
-/// entrained at frame k when it is stationary there (u_x < u_th) and its
-/// unwrapped streamwise displacement (x + image_x Lx) from frame k to frame
-/// k + lag is at least u_th * (t_{k+lag} - t_k). It is counted once per
-/// excursion: after an event it is re-armed only at a frame where it is
-/// stationary and does *not* meet the displacement criterion (it has come to
-/// rest). The state machine runs from the first frame so that history
-/// before the window is respected; events are reported for k in `window`
-/// with k + lag inside the data.
+/// How the entrainment scan reads the data (docs/analysis.md, "Readings").
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct ScanReading {
+    /// Height reference point.
+    pub height_ref: HeightRef,
+    /// Frame of the height.
+    pub event_frame: EventFrame,
+    /// Stationary test.
+    pub stationary: Stationary,
+    /// Entrainment test.
+    pub test: EntrainTest,
+}
+
+/// Entrainment events (section 4.3, eq. 19) with the default reading but
+/// for the height reference; see [`entrainment_events_read`].
 pub fn entrainment_events(
     run: &RunData,
     u_th: f64,
@@ -63,20 +69,52 @@ pub fn entrainment_events(
     eta: f64,
     height_ref: HeightRef,
 ) -> EntrainmentScan {
+    let r = ScanReading {
+        height_ref,
+        ..Default::default()
+    };
+    entrainment_events_read(run, u_th, window, lag, eta, &r)
+}
+
+/// Entrainment events (section 4.3, eq. 19). A non-fixed particle is
+/// entrained at frame k when it is stationary there (u_x < u_th, or the
+/// reading's test) and its unwrapped streamwise displacement (x + image_x
+/// Lx) from frame k to frame k + lag (or its path length over those frames)
+/// is at least u_th * (t_{k+lag} - t_k). It is counted once per excursion:
+/// after an event it is re-armed only at a frame where it is stationary and
+/// does *not* meet the displacement criterion (it has come to rest). The
+/// state machine runs from the first frame so that history before the
+/// window is respected; events are reported for k in `window` with k + lag
+/// inside the data. Its height is read at the reading's frame.
+pub fn entrainment_events_read(
+    run: &RunData,
+    u_th: f64,
+    window: Range<usize>,
+    lag: usize,
+    eta: f64,
+    reading: &ScanReading,
+) -> EntrainmentScan {
     let f = run.frames();
     let last = f.saturating_sub(lag); // frames k < last have k + lag < f
     let mut events = Vec::new();
+    let still = |k: usize, p: usize| reading.stationary.holds(run.vel_at(k, p), u_th);
     for p in 0..run.n {
         if run.fixed[p] {
             continue;
         }
+        let r = 0.5 * run.diameter[p];
+        let height = |k: usize| reading.height_ref.of(run.pos_at(k, p)[2], r);
         let mut armed = true;
         for k in 0..last.min(window.end) {
-            let stationary = run.vel_at(k, p)[0] < u_th;
-            if !stationary {
+            if !still(k, p) {
                 continue;
             }
-            let dxp = run.x_unwrapped(k + lag, p) - run.x_unwrapped(k, p);
+            let dxp = match reading.test {
+                EntrainTest::Net => run.x_unwrapped(k + lag, p) - run.x_unwrapped(k, p),
+                EntrainTest::Path => (k..k + lag)
+                    .map(|j| (run.x_unwrapped(j + 1, p) - run.x_unwrapped(j, p)).abs())
+                    .sum(),
+            };
             let need = u_th * (run.time[k + lag] - run.time[k]);
             let go = dxp >= need;
             if !go {
@@ -86,16 +124,26 @@ pub fn entrainment_events(
             if armed {
                 armed = false;
                 if window.contains(&k) {
-                    let x = run.pos_at(k, p);
-                    let h = match height_ref {
-                        HeightRef::Top => x[2] + 0.5 * run.diameter[p],
-                        HeightRef::Centre => x[2],
+                    // the first frame seen moving after k, within the look-ahead
+                    let moving = (k + 1..=k + lag).find(|&j| !still(j, p));
+                    let h = match reading.event_frame {
+                        EventFrame::Trigger => height(k),
+                        EventFrame::LastStationary => height(moving.map_or(k + lag, |j| j - 1)),
+                        EventFrame::FirstMoving => height(moving.unwrap_or(k + lag)),
+                        EventFrame::MaxBefore => (k.saturating_sub(lag)..=k)
+                            .map(height)
+                            .fold(f64::NEG_INFINITY, f64::max),
+                        EventFrame::MeanBefore => {
+                            let js = k.saturating_sub(lag)..=k;
+                            let n = js.clone().count() as f64;
+                            js.map(height).sum::<f64>() / n
+                        }
                     };
                     events.push(EntrainmentEvent {
                         particle: p,
                         frame: k,
                         time: run.time[k],
-                        pos: x,
+                        pos: run.pos_at(k, p),
                         displacement: dxp,
                         z_tilde: eta - h,
                     });
@@ -112,7 +160,7 @@ pub fn entrainment_events(
 
 /// Entrainment statistics over `frames` with a look-ahead of `entrain_dt`
 /// (s), threshold `u_th` (m/s), heights relative to the mean bed `eta` (m,
-/// with s_eta in m for the Laplace fit) from `height_ref`, and `bins`
+/// with s_eta in m for the Laplace fit) read as `reading` says, and `bins`
 /// histogram bins. Returns the statistics and the events; problems are
 /// appended to `warnings`.
 #[allow(clippy::too_many_arguments)]
@@ -122,7 +170,7 @@ pub fn entrainment_stats(
     u_th: f64,
     entrain_dt: f64,
     (eta, s_eta): (f64, Option<f64>),
-    height_ref: HeightRef,
+    reading: &ScanReading,
     bins: usize,
     warnings: &mut Vec<String>,
 ) -> (EntrainmentSummary, EntrainmentScan) {
@@ -139,7 +187,7 @@ pub fn entrainment_stats(
             "entrainment look-ahead is {lag} frames = {lag_time} s, not the requested {entrain_dt} s"
         ));
     }
-    let scan = entrainment_events(run, u_th, frames, lag, eta, height_ref);
+    let scan = entrainment_events_read(run, u_th, frames, lag, eta, reading);
     let ez: Vec<f64> = scan.events.iter().map(|e| e.z_tilde).collect();
     if ez.len() < 30 {
         warnings.push(format!(

@@ -23,6 +23,7 @@ pub mod aggregate;
 pub mod entrainment;
 pub mod paper;
 mod plot;
+pub mod readings;
 mod report;
 pub mod single;
 pub mod stats;

@@ -8,7 +8,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 
-use super::entrainment::entrainment_stats;
+use super::entrainment::{entrainment_stats, ScanReading};
 use super::report::{self, ReportInput};
 use super::surface::bed_stats;
 use super::transport::transport_stats;
@@ -47,21 +47,21 @@ pub fn analyze_data(run: &RunData, params: &AnalysisParams) -> Result<Summary> {
 /// when the run directory is read-only). `Summary::files` are relative to
 /// the run directory when `out` lies inside it, else absolute.
 /// The statistics window and threshold of one analysis.
-struct Window {
+pub(crate) struct Window {
     /// t_s (s since flow start).
-    t_start: f64,
+    pub(crate) t_start: f64,
     /// T (s).
-    window: f64,
+    pub(crate) window: f64,
     /// Frames in [t_s, t_s + T].
-    frames: Range<usize>,
+    pub(crate) frames: Range<usize>,
     /// u_tauc (m/s, eq. 17).
-    u_tauc: f64,
+    pub(crate) u_tauc: f64,
     /// u_th (m/s, eq. 17).
-    u_th: f64,
+    pub(crate) u_th: f64,
 }
 
 /// Check the parameters and the data, resolve the window and u_th.
-fn resolve_window(
+pub(crate) fn resolve_window(
     run: &RunData,
     params: &AnalysisParams,
     warnings: &mut Vec<String>,
@@ -154,6 +154,7 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         u_th,
         params.column_size_d50,
         params.bins,
+        params.stationary,
         &mut warnings,
     )?;
     let (entr, scan) = entrainment_stats(
@@ -162,7 +163,12 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         u_th,
         params.entrain_dt,
         (bed_summary.eta, bed_summary.s_eta),
-        params.height_ref,
+        &ScanReading {
+            height_ref: params.height_ref,
+            event_frame: params.event_frame,
+            stationary: params.stationary,
+            test: params.entrain_test,
+        },
         params.bins,
         &mut warnings,
     );
@@ -186,6 +192,9 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
             bins: params.bins,
             entrain_dt: params.entrain_dt,
             height_ref: params.height_ref,
+            event_frame: params.event_frame,
+            stationary: params.stationary,
+            entrain_test: params.entrain_test,
             frame_time: run.time[fig_frame],
         },
         run: RunInfo {

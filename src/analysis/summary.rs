@@ -20,6 +20,72 @@ pub enum HeightRef {
     Top,
     /// The particle centre z.
     Centre,
+    /// The particle bottom z - r.
+    Bottom,
+}
+
+impl HeightRef {
+    /// The height (m) of a particle with centre height `z` and radius `r`.
+    pub fn of(self, z: f64, r: f64) -> f64 {
+        match self {
+            HeightRef::Top => z + r,
+            HeightRef::Centre => z,
+            HeightRef::Bottom => z - r,
+        }
+    }
+}
+
+/// At which frame an entrained grain's height "prior to entrainment" is
+/// read (docs/analysis.md, "Readings").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EventFrame {
+    /// The frame k where the displacement test first holds (default: the
+    /// plainest reading of eq. 19).
+    #[default]
+    Trigger,
+    /// The last stationary frame before the grain is first seen moving.
+    LastStationary,
+    /// The first frame at which it is seen moving.
+    FirstMoving,
+    /// The highest of the frames over `entrain_dt` before k, and k.
+    MaxBefore,
+    /// The mean over the frames over `entrain_dt` before k, and k.
+    MeanBefore,
+}
+
+/// Which grains count as stationary, for the bed surface and the events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Stationary {
+    /// Streamwise velocity below the threshold, u_x < u_th (default, SPEC 6).
+    #[default]
+    Ux,
+    /// Speed below the threshold, |u| < u_th.
+    Speed,
+}
+
+impl Stationary {
+    /// Whether velocity `v` (m/s) is stationary below `u_th` (m/s).
+    #[inline]
+    pub fn holds(self, v: [f64; 3], u_th: f64) -> bool {
+        match self {
+            Stationary::Ux => v[0] < u_th,
+            Stationary::Speed => (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() < u_th,
+        }
+    }
+}
+
+/// The entrainment test of eq. 19 over the look-ahead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum EntrainTest {
+    /// Net streamwise displacement x(k + lag) - x(k) >= u_th dt (default).
+    #[default]
+    Net,
+    /// Path length, the sum of |x(j+1) - x(j)| over the look-ahead's
+    /// frames, >= u_th dt.
+    Path,
 }
 
 /// Every choice the analysis makes, with the defaults of SPEC section 6.
@@ -46,6 +112,12 @@ pub struct AnalysisParams {
     pub entrain_dt: f64,
     /// Entrainment height reference (default: particle top).
     pub height_ref: HeightRef,
+    /// Frame at which an event's height is read (default: the trigger frame).
+    pub event_frame: EventFrame,
+    /// Stationary test of the bed surface and the events (default u_x < u_th).
+    pub stationary: Stationary,
+    /// Entrainment test (default: net displacement).
+    pub entrain_test: EntrainTest,
     /// Write the figures (PNG and SVG; default true). The CSVs and
     /// summary.json are always written.
     pub figures: bool,
@@ -65,6 +137,9 @@ impl Default for AnalysisParams {
             bins: 10,
             entrain_dt: 0.5,
             height_ref: HeightRef::Top,
+            event_frame: EventFrame::Trigger,
+            stationary: Stationary::Ux,
+            entrain_test: EntrainTest::Net,
             figures: true,
             frame_time: None,
         }
@@ -90,6 +165,15 @@ pub struct ResolvedParams {
     pub entrain_dt: f64,
     /// Entrainment height reference.
     pub height_ref: HeightRef,
+    /// Frame of an event's height.
+    #[serde(default)]
+    pub event_frame: EventFrame,
+    /// Stationary test.
+    #[serde(default)]
+    pub stationary: Stationary,
+    /// Entrainment test.
+    #[serde(default)]
+    pub entrain_test: EntrainTest,
     /// Time of the frame of Fig. 5 (s).
     pub frame_time: f64,
 }

@@ -7,7 +7,7 @@ use std::ops::Range;
 use anyhow::{bail, Result};
 
 use super::stats::{self, Histogram, MeanStd};
-use super::summary::BedSummary;
+use super::summary::{BedSummary, Stationary};
 use crate::io::rundir::RunData;
 
 /// The bed surface of section 4.2 over a range of frames.
@@ -47,6 +47,17 @@ pub fn bed_surface(
     u_th: f64,
     column_size_d50: f64,
 ) -> BedSurface {
+    bed_surface_read(run, frames, u_th, column_size_d50, Stationary::Ux)
+}
+
+/// [`bed_surface`] with the stationary test `still`.
+pub fn bed_surface_read(
+    run: &RunData,
+    frames: Range<usize>,
+    u_th: f64,
+    column_size_d50: f64,
+    still: Stationary,
+) -> BedSurface {
     let m = &run.manifest;
     let (nx, ny) = column_grid(m.lx, m.ly, m.d50_nominal, column_size_d50);
     let (dx, dy) = (m.lx / nx as f64, m.ly / ny as f64);
@@ -59,8 +70,7 @@ pub fn bed_surface(
             if run.fixed[p] {
                 continue;
             }
-            let v = run.vel_at(k, p);
-            if !(v[0] < u_th) {
+            if !still.holds(run.vel_at(k, p), u_th) {
                 continue;
             }
             let x = run.pos_at(k, p);
@@ -100,10 +110,11 @@ pub fn bed_stats(
     u_th: f64,
     column_size_d50: f64,
     bins: usize,
+    still: Stationary,
     warnings: &mut Vec<String>,
 ) -> Result<BedSummary> {
     let d50 = run.manifest.d50_nominal;
-    let bed = bed_surface(run, frames, u_th, column_size_d50);
+    let bed = bed_surface_read(run, frames, u_th, column_size_d50, still);
     if bed.z_top.is_empty() {
         bail!(
             "{}: no stationary particle in any column in the window (u_th = {u_th} m/s)",

@@ -572,3 +572,83 @@ fn aggregate_recovers_planted_laws() {
         eprintln!("kept {}", tmp.keep().display());
     }
 }
+
+#[test]
+fn readings_of_the_event_height_and_the_tests() {
+    use crate::analysis::entrainment::{entrainment_events_read, ScanReading};
+    use crate::analysis::summary::{EntrainTest, EventFrame, Stationary};
+    let mut run = trajectories();
+    let n = run.n;
+    // particle 1 rises 1 mm a frame, so each reading picks another frame;
+    // particle 0 jitters by +-10 mm: a path of 20 mm a frame, no net motion
+    for k in 0..run.frames() {
+        run.pos[(k * n + 1) * 3 + 2] = 0.03 + 0.001 * k as f64;
+        let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+        run.pos[(k * n) * 3] = 0.1 + 0.01 * s;
+    }
+    let m = &run.manifest;
+    let (_, u_th) = threshold_velocity(m.u_tau, 0.051, m.rho_s, m.rho_f, m.g, D50, 5.0);
+    let lag = lag_frames(&run.time, 0.5, m.output_interval);
+    let eta = 0.05;
+    let z1 = |k: usize| 0.03 + 0.001 * k as f64;
+    let scan = |event_frame, height_ref, test| {
+        let r = ScanReading {
+            height_ref,
+            event_frame,
+            stationary: Stationary::Ux,
+            test,
+        };
+        entrainment_events_read(&run, u_th, 0..100, lag, eta, &r)
+    };
+    let first = |event_frame| scan(event_frame, HeightRef::Centre, EntrainTest::Net).events[0];
+    // the trigger frame is 15; particle 1 moves from t = 1 s (frame 20)
+    assert_abs_diff_eq!(
+        first(EventFrame::Trigger).z_tilde,
+        eta - z1(15),
+        epsilon = 1e-15
+    );
+    assert_abs_diff_eq!(
+        first(EventFrame::LastStationary).z_tilde,
+        eta - z1(19),
+        epsilon = 1e-15
+    );
+    assert_abs_diff_eq!(
+        first(EventFrame::FirstMoving).z_tilde,
+        eta - z1(20),
+        epsilon = 1e-15
+    );
+    // over frames 5..=15: the highest is 15, the mean that of frame 10
+    assert_abs_diff_eq!(
+        first(EventFrame::MaxBefore).z_tilde,
+        eta - z1(15),
+        epsilon = 1e-15
+    );
+    assert_abs_diff_eq!(
+        first(EventFrame::MeanBefore).z_tilde,
+        eta - z1(10),
+        epsilon = 1e-12
+    );
+    // top and bottom: -+ r
+    let top = scan(EventFrame::Trigger, HeightRef::Top, EntrainTest::Net).events[0];
+    let bot = scan(EventFrame::Trigger, HeightRef::Bottom, EntrainTest::Net).events[0];
+    assert_abs_diff_eq!(top.z_tilde, eta - z1(15) - 0.5 * D50, epsilon = 1e-15);
+    assert_abs_diff_eq!(bot.z_tilde, eta - z1(15) + 0.5 * D50, epsilon = 1e-15);
+    // the path-length test also takes the jittering grain (200 mm of path
+    // in 0.5 s against u_th * 0.5 s), once, at its first stationary frame
+    // (frame 1: u_x = -0.3 m/s; at even frames u_x = 0.3 m/s >= u_th)
+    let net = scan(EventFrame::Trigger, HeightRef::Top, EntrainTest::Net);
+    let path = scan(EventFrame::Trigger, HeightRef::Top, EntrainTest::Path);
+    let who = |s: &crate::analysis::entrainment::EntrainmentScan| {
+        s.events
+            .iter()
+            .map(|e| (e.particle, e.frame))
+            .collect::<Vec<_>>()
+    };
+    assert!(0.2 >= u_th * 0.5, "u_th = {u_th}");
+    assert_eq!(who(&net), vec![(1, 15), (1, 55)]);
+    assert!(0.3 >= u_th);
+    assert_eq!(who(&path), vec![(0, 1), (1, 15), (1, 55)]);
+    // the speed test: a grain moving fast across the flow is not stationary
+    assert!(Stationary::Ux.holds([0.0, 2.0 * u_th, 0.0], u_th));
+    assert!(!Stationary::Speed.holds([0.0, 2.0 * u_th, 0.0], u_th));
+}

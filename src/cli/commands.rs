@@ -3,6 +3,7 @@
 //! `bedload::sweep`: argument parsing and printing only; bad input is a [`InputError`] (exit code 2).
 
 use anyhow::{Context, Result};
+use bedload::analysis::summary::{EntrainTest, EventFrame, Stationary};
 use bedload::analysis::{self, AnalysisParams, HeightRef, Summary};
 use bedload::error::{InputError, RunError};
 use bedload::io::vtk;
@@ -30,6 +31,41 @@ pub enum Height {
     Top,
     /// The particle centre z.
     Centre,
+    /// The particle bottom z - r.
+    Bottom,
+}
+
+/// Frame at which an entrained grain's height is read.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EventFrameArg {
+    /// Where the displacement test first holds (default)
+    Trigger,
+    /// The last stationary frame before the grain is first seen moving
+    LastStationary,
+    /// The first frame it is seen moving
+    FirstMoving,
+    /// The highest over the preceding entrain-dt
+    MaxBefore,
+    /// The mean over the preceding entrain-dt
+    MeanBefore,
+}
+
+/// Stationary test of the bed surface and the events.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StationaryArg {
+    /// u_x < u_th (default)
+    Ux,
+    /// |u| < u_th
+    Speed,
+}
+
+/// Entrainment test over the look-ahead.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EntrainTestArg {
+    /// Net streamwise displacement (default)
+    Net,
+    /// Path length (sum of |dx| over the frames)
+    Path,
 }
 
 /// Every `AnalysisParams` field (SPEC section 6; docs/analysis.md).
@@ -60,6 +96,15 @@ pub struct AnalysisArgs {
     /// Entrainment height from the particle top or its centre
     #[arg(long, value_enum, default_value_t = Height::Top)]
     height: Height,
+    /// Frame at which an event's height is read
+    #[arg(long, value_enum, default_value_t = EventFrameArg::Trigger)]
+    event_frame: EventFrameArg,
+    /// Stationary test of the bed surface and the entrainment events
+    #[arg(long, value_enum, default_value_t = StationaryArg::Ux)]
+    stationary: StationaryArg,
+    /// Entrainment test of eq. 19
+    #[arg(long, value_enum, default_value_t = EntrainTestArg::Net)]
+    entrain_test: EntrainTestArg,
     /// Time of the frame drawn in Fig. 5, s [default: the last window frame]
     #[arg(long, value_name = "S")]
     frame_time: Option<f64>,
@@ -149,6 +194,22 @@ impl AnalysisArgs {
             height_ref: match self.height {
                 Height::Top => HeightRef::Top,
                 Height::Centre => HeightRef::Centre,
+                Height::Bottom => HeightRef::Bottom,
+            },
+            event_frame: match self.event_frame {
+                EventFrameArg::Trigger => EventFrame::Trigger,
+                EventFrameArg::LastStationary => EventFrame::LastStationary,
+                EventFrameArg::FirstMoving => EventFrame::FirstMoving,
+                EventFrameArg::MaxBefore => EventFrame::MaxBefore,
+                EventFrameArg::MeanBefore => EventFrame::MeanBefore,
+            },
+            stationary: match self.stationary {
+                StationaryArg::Ux => Stationary::Ux,
+                StationaryArg::Speed => Stationary::Speed,
+            },
+            entrain_test: match self.entrain_test {
+                EntrainTestArg::Net => EntrainTest::Net,
+                EntrainTestArg::Path => EntrainTest::Path,
             },
             figures: !self.no_figures,
             frame_time: self.frame_time,
@@ -165,6 +226,11 @@ pub struct AnalyzeArgs {
     /// over several windows side by side)
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
+    /// Also compare the analysis readings (height reference, event frame,
+    /// stationary and entrainment tests, tau_c*), each changing one option:
+    /// readings.csv and readings.md
+    #[arg(long)]
+    readings: bool,
     #[command(flatten)]
     params: AnalysisArgs,
 }
@@ -204,11 +270,24 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
         .and_then(|run| analysis::analyze_data_to(&run, &params, &out))
         .with_context(|| format!("analysis of {}", a.run_dir.display()))?;
     print!("{}", s.to_text());
+    let mut files = s.files.clone();
+    if a.readings {
+        let run = analysis::RunData::load(&a.run_dir)?;
+        let rows = analysis::readings::readings(&run, &params)
+            .with_context(|| format!("readings of {}", a.run_dir.display()))?;
+        let paths = analysis::readings::write_readings(&rows, &out)?;
+        println!("\nreadings (each changes one option from the above):");
+        print!("{}", std::fs::read_to_string(&paths[1])?);
+        files.extend([
+            "analysis/readings.csv".into(),
+            "analysis/readings.md".into(),
+        ]);
+    }
     println!(
         "\n{} files in {}: {}",
-        s.files.len(),
+        files.len(),
         out.display(),
-        s.files
+        files
             .iter()
             .map(|f| f.strip_prefix("analysis/").unwrap_or(f))
             .collect::<Vec<_>>()
