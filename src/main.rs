@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 mod cli;
 use cli::progress::Reporter;
-use cli::{bench, commands, estimate, progress, summary};
+use cli::{bench, commands, estimate, export, progress, summary};
 
 #[derive(Parser)]
 #[command(
@@ -93,7 +93,7 @@ enum Cmd {
     /// Export a run's snapshots for other tools.
     Export {
         #[command(subcommand)]
-        what: commands::ExportCmd,
+        what: export::ExportCmd,
     },
 }
 
@@ -168,7 +168,7 @@ fn main() {
         Cmd::Bench(args) => bench::run(args),
         Cmd::Analyze(args) => commands::analyze(args),
         Cmd::Sweep(args) => commands::sweep(args),
-        Cmd::Export { what } => commands::export(what),
+        Cmd::Export { what } => export::export(what),
     };
     if let Err(e) = res {
         if let Some(re) = e.downcast_ref::<RunError>() {

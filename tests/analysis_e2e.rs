@@ -403,12 +403,48 @@ fn bad_input_exits_2_naming_the_problem() {
     )
     .unwrap();
     std::fs::create_dir(d.join("empty")).unwrap();
+    std::fs::write(d.join("bed.csv"), "x,y,z,d\n0.01,0.01,0.005,0.007\n").unwrap();
     let cases: &[(&[&str], &str)] = &[
         (&["analyze", "nothere"], "nothere"),
         (&["analyze", "empty"], "manifest.json"),
         (&["analyze", "empty", "--bins", "0"], "--bins"),
         (&["export", "vtk", "nothere"], "nothere"),
         (&["export", "vtk", "empty", "--every", "0"], "every"),
+        (&["export", "lammps", "nothere"], "nothere"),
+        (&["export", "lammps", "empty"], "manifest.json"),
+        (&["export", "lammps-data", "nothere.csv"], "nothere.csv"),
+        (&["export", "lammps-data", "bed.csv"], "--density"),
+        (
+            &[
+                "export",
+                "lammps-data",
+                "bed.csv",
+                "--density",
+                "2650",
+                "--lx",
+                "0.1",
+                "--ly",
+                "-1",
+            ],
+            "--ly",
+        ),
+        (
+            &[
+                "export",
+                "lammps-data",
+                "bed.csv",
+                "--density",
+                "2650",
+                "--lx",
+                "0.1",
+                "--ly",
+                "0.1",
+                "--zhi",
+                "0.001",
+            ],
+            "--zhi",
+        ),
+        (&["export", "lammps-data", "empty"], "empty"),
         (&["sweep", "badkey.toml"], "bogus_key"),
         (&["sweep", "badset.toml"], "tau_starr"),
         (&["sweep", "missing.toml"], "missing.toml"),

@@ -75,7 +75,7 @@ print(repr(m), repr(8 * g_eff), repr(math.sqrt(8 * g_eff / (4 / 3 * e_eff))),
       repr(e_w * 2 * (1 - nu)), repr(8 * g_w), repr(skin * d50))
 PY
 )"
-python3 bench/lammps/bed2lammps.py "$BED" "$RHO" "$LX" "$LY" 0.3 "$OUT/bed.data"
+"$BIN" export lammps-data "$BED" --density "$RHO" --lx "$LX" --ly "$LY" --zhi 0.3 --out "$OUT/bed.data" > /dev/null
 N=$(($(wc -l < "$BED") - 1))
 
 run_bedload() {

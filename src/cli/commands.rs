@@ -1,22 +1,21 @@
-//! The analysis subcommands of the CLI: `analyze`, `sweep` and `export vtk`
-//! (docs/analysis.md). A thin layer over `bedload::analysis` and
+//! The analysis subcommands of the CLI: `analyze` and `sweep`
+//! (docs/analysis.md; `export` is in [`super::export`]). A thin layer over `bedload::analysis` and
 //! `bedload::sweep`: argument parsing and printing only; bad input is a [`InputError`] (exit code 2).
 
 use anyhow::{Context, Result};
 use bedload::analysis::{self, AnalysisParams, HeightRef, Summary};
 use bedload::error::{InputError, RunError};
-use bedload::io::vtk;
 use bedload::protocol::run;
 use bedload::sweep::{
     self, PlanInput, PlanState, RunOutcome, ScheduleOptions, SweepObserver, SweepSpec, Task,
 };
-use clap::{ArgGroup, Args, Subcommand, ValueEnum};
+use clap::{ArgGroup, Args, ValueEnum};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-fn input(msg: impl Into<String>) -> anyhow::Error {
+pub(crate) fn input(msg: impl Into<String>) -> anyhow::Error {
     InputError::Other(msg.into()).into()
 }
 
@@ -137,7 +136,7 @@ pub struct AnalyzeArgs {
 }
 
 /// A run directory the analysis can read, or an input error naming it.
-fn check_run_dir(dir: &Path) -> Result<()> {
+pub(crate) fn check_run_dir(dir: &Path) -> Result<()> {
     if !dir.exists() {
         return Err(input(format!(
             "run directory {} does not exist",
@@ -182,68 +181,6 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
             .join(", ")
     );
     Ok(())
-}
-
-// ---------------------------------------------------------------- export
-
-/// `bedload export ...`.
-#[derive(Subcommand, Debug)]
-pub enum ExportCmd {
-    /// ParaView: one VTK PolyData file (.vtp) per frame and a run.pvd time series.
-    Vtk(VtkArgs),
-}
-
-/// `bedload export vtk`.
-#[derive(Args, Debug)]
-pub struct VtkArgs {
-    /// Run directory (with manifest.json and snapshots/)
-    run_dir: PathBuf,
-    /// Output directory [default: RUN_DIR/vtk]
-    #[arg(long)]
-    out: Option<PathBuf>,
-    /// Write every K-th frame only
-    #[arg(long, value_name = "K", default_value_t = 1,
-          value_parser = clap::value_parser!(u64).range(1..))]
-    every: u64,
-    /// a_u of eq. 17 for the `moving` flag
-    #[arg(long, value_name = "X", default_value_t = analysis::paper::A_U)]
-    a_u: f64,
-    /// tau_c* of eq. 17 for the `moving` flag
-    #[arg(long, value_name = "X", default_value_t = analysis::paper::TAU_C_STAR)]
-    tau_c_star: f64,
-}
-
-/// `bedload export`.
-pub fn export(cmd: ExportCmd) -> Result<()> {
-    match cmd {
-        ExportCmd::Vtk(a) => {
-            check_run_dir(&a.run_dir)?;
-            if !(a.a_u.is_finite() && a.a_u > 0.0) {
-                return Err(input(format!("--a-u = {} must be positive", a.a_u)));
-            }
-            if !(a.tau_c_star.is_finite() && a.tau_c_star >= 0.0) {
-                return Err(input(format!(
-                    "--tau-c-star = {} must be >= 0",
-                    a.tau_c_star
-                )));
-            }
-            let out = a.out.unwrap_or_else(|| a.run_dir.join("vtk"));
-            let params = vtk::MovingThreshold {
-                a_u: a.a_u,
-                tau_c_star: a.tau_c_star,
-            };
-            let every = usize::try_from(a.every).unwrap_or(usize::MAX);
-            let e = vtk::export_vtk_with(&a.run_dir, &out, &params, every)
-                .with_context(|| format!("VTK export of {}", a.run_dir.display()))?;
-            println!(
-                "wrote {} frames (.vtp) and {} (u_th = {:.4} m/s for `moving`); open the .pvd in ParaView (docs/analysis.md)",
-                e.frames.len(),
-                e.pvd.display(),
-                e.u_th
-            );
-            Ok(())
-        }
-    }
 }
 
 // ---------------------------------------------------------------- sweep
