@@ -424,7 +424,7 @@ fn bad_input_exits_2_naming_the_problem() {
                 "--lx",
                 "0.1",
                 "--ly",
-                "-1",
+                "0",
             ],
             "--ly",
         ),
