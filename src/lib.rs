@@ -16,6 +16,10 @@
 //! - [`analysis`]: the paper's statistics, tables and figures;
 //! - [`sweep`]: many runs on one bed.
 //!
+//! Beside them, [`exner`] is the probabilistic Exner tracer model: pure
+//! numerics that import nothing of the crate (used by
+//! [`analysis::exner_check`]).
+//!
 //! All quantities are SI. The library never prints; it logs through
 //! `tracing` and reports progress through [`protocol::run::Observer`].
 
@@ -23,6 +27,7 @@ pub mod analysis;
 pub mod config;
 pub mod engine;
 pub mod error;
+pub mod exner;
 pub mod io;
 pub mod laws;
 pub mod protocol;

@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 mod cli;
 use cli::progress::Reporter;
-use cli::{bench, commands, estimate, progress, summary};
+use cli::{bench, commands, estimate, exner, progress, summary};
 
 #[derive(Parser)]
 #[command(
@@ -90,6 +90,10 @@ enum Cmd {
     Analyze(commands::AnalyzeArgs),
     /// Run a set of runs (e.g. the paper's Table 2) on one bed, analyse them and compare with the paper.
     Sweep(commands::SweepArgs),
+    /// Mark the grains of the top layer of a run at one time and follow them: tracer fraction per depth bin and in transport (docs/exner.md).
+    Tracers(exner::TracersArgs),
+    /// The probabilistic Exner tracer model fed by a run's (or a sweep's) closures, against the run's own tracers (docs/exner.md).
+    Exner(exner::ExnerArgs),
     /// Export a run's snapshots for other tools.
     Export {
         #[command(subcommand)]
@@ -168,6 +172,8 @@ fn main() {
         Cmd::Bench(args) => bench::run(args),
         Cmd::Analyze(args) => commands::analyze(args),
         Cmd::Sweep(args) => commands::sweep(args),
+        Cmd::Tracers(args) => exner::tracers(args),
+        Cmd::Exner(args) => exner::exner(args),
         Cmd::Export { what } => commands::export(what),
     };
     if let Err(e) = res {

@@ -12,6 +12,9 @@
 //!   3a, 5, 6, 8) in the private `report`.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
 //! - [`paper`]: the paper's runs, results and the published relations.
+//! - [`tracers`]: tracers marked and followed in a run; [`exner_check`]:
+//!   the probabilistic Exner tracer model ([`crate::exner`]) fed by a run's
+//!   closures against those tracers (docs/exner.md).
 //!
 //! See docs/analysis.md for every definition, default and output file.
 
@@ -21,6 +24,7 @@
 
 pub mod aggregate;
 pub mod entrainment;
+pub mod exner_check;
 pub mod paper;
 mod plot;
 mod report;
@@ -28,6 +32,7 @@ pub mod single;
 pub mod stats;
 pub mod summary;
 pub mod surface;
+pub mod tracers;
 pub mod transport;
 
 pub use crate::io::rundir::{is_run_finished, run_status, Manifest, RunData};

@@ -285,6 +285,10 @@ pub struct SweepArgs {
     /// Redo every run, finished or not
     #[arg(long, conflicts_with = "force")]
     redo_all: bool,
+    /// After the analysis, run the Exner tracer check (`bedload exner`) on
+    /// every analysed run (docs/exner.md)
+    #[arg(long)]
+    exner: bool,
     #[command(flatten)]
     analysis: AnalysisArgs,
 }
@@ -518,6 +522,9 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             t_all.elapsed().as_secs_f64(),
             sweep_dir.display()
         );
+    }
+    if a.exner && !report.interrupted && !report.summaries.is_empty() {
+        super::exner::sweep_hook(&sweep_dir)?;
     }
     if report.interrupted {
         return Err(anyhow::Error::from(RunError::Interrupted)

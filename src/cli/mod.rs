@@ -5,5 +5,6 @@
 pub mod bench;
 pub mod commands;
 pub mod estimate;
+pub mod exner;
 pub mod progress;
 pub mod summary;
