@@ -727,9 +727,17 @@ pub fn check_table_rows(checks: &[(String, ExnerCheck)]) -> Vec<Vec<String>> {
                 .map(|s| s.closure.clone())
                 .unwrap_or_default();
             let d50 = c.d50;
+            let width = |d: &Density| match d {
+                Density::Gaussian { std, .. } => format!("{:.4}", std / d50),
+                Density::Laplace { scale, .. } => format!("{:.4}", scale / d50),
+                Density::Tabulated { .. } => String::new(),
+            };
             vec![
                 label.clone(),
                 format!("{:.4}", c.tau_star),
+                width(&c.closures.p_eta),
+                format!("{:.4}", c.closures.p_e.location() / d50),
+                width(&c.closures.p_e),
                 c.tracers.to_string(),
                 format!("{:.4e}", c.closures.entrainment_rate),
                 format!("{:.4e}", c.event_rate),
@@ -752,6 +760,9 @@ pub fn check_table_rows(checks: &[(String, ExnerCheck)]) -> Vec<Vec<String>> {
 pub const CHECK_HEADER: &[&str] = &[
     "run",
     "tau_star",
+    "s_eta_d50",
+    "z_e_d50",
+    "s_e_d50",
     "tracers",
     "entrainment_rate_m_s",
     "event_rate_per_m2_s",
