@@ -213,6 +213,7 @@ fn run(
             command,
             stop: Some(stop),
             scale_note,
+            stop_after_bed: false,
         };
         driver::run(cfg, &out, &opts, &mut Silent)
     })
@@ -230,6 +231,7 @@ fn resume(py: Python<'_>, dir: PathBuf, threads: Option<usize>) -> PyResult<Stri
             command,
             stop: Some(stop),
             scale_note: None,
+            stop_after_bed: false,
         };
         driver::resume(&dir, &opts, &mut Silent)
     })

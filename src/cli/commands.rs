@@ -373,6 +373,10 @@ pub struct SweepArgs {
     /// task id)
     #[arg(long, value_name = "N")]
     pub(crate) index: Option<usize>,
+    /// After the analysis, run the Exner tracer check (`bedload exner`) on
+    /// every analysed run (docs/exner.md)
+    #[arg(long, conflicts_with = "slurm")]
+    pub(crate) exner: bool,
     #[command(flatten)]
     pub(crate) analysis: AnalysisArgs,
 }
@@ -602,6 +606,9 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     };
     let report = sweep::run_sweep(&spec, &tasks, &sweep_dir, &opts, &SweepPrinter { n })?;
     print_report(&report, n, &sweep_dir, t_all)?;
+    if a.exner && !report.interrupted && !report.summaries.is_empty() {
+        super::exner::sweep_hook(&sweep_dir)?;
+    }
     if report.interrupted {
         return Err(anyhow::Error::from(RunError::Interrupted)
             .context("sweep stopped; run the same command again to resume it"));

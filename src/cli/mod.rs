@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod commands;
 pub mod estimate;
+pub mod exner;
 pub mod export;
 pub mod progress;
 pub mod slurm;
