@@ -538,7 +538,14 @@ fn draw_entry<DB: DrawingBackend>(
     let style = TextStyle::from(("sans-serif", LEGEND_SIZE).into_font())
         .color(&BLACK)
         .pos(Pos::new(HPos::Left, VPos::Center));
-    pe(a.draw_text(&e.label, &style, (x + MARK_W + MARK_GAP, y)))?;
+    // a Text element, not `draw_text`: the latter offsets by the area's
+    // origin while the shapes above take absolute (screen) coordinates, which
+    // put the labels of every panel but the first off their place
+    pe(a.draw(&Text::new(
+        e.label.as_str(),
+        (x + MARK_W + MARK_GAP, y),
+        style,
+    )))?;
     Ok(())
 }
 
@@ -866,6 +873,48 @@ mod tests {
         assert!((area(&whole) - gon).abs() / gon < 0.01);
         // outside: nothing
         assert!(clip_to_frame(&circle_polygon(10, 10, r), frame).is_empty());
+    }
+
+    #[test]
+    fn a_lower_panel_draws_its_legend_labels_beside_their_markers() {
+        ensure_font().unwrap();
+        let mk = |h: u32, label: &str| {
+            let mut p = panel(
+                vec![Series::new(
+                    label,
+                    colors::BLUE,
+                    Kind::Points(vec![(0.5, 0.5)]),
+                )],
+                Legend::UpperLeft,
+            );
+            p.height = h;
+            p
+        };
+        let fig = Figure {
+            width: 600,
+            panels: vec![mk(500, "upper"), mk(300, "lower")],
+        };
+        let mut svg = String::new();
+        {
+            let root = SVGBackend::with_string(&mut svg, (600, fig.height())).into_drawing_area();
+            draw_figure(root, &fig).unwrap();
+        }
+        // the y of the <text> holding `label`, and the cy of the legend
+        // marker (the circle of radius 5) just before it
+        let at = |label: &str| -> (f64, f64) {
+            let i = svg.find(&format!(">\n{label}")).expect("label drawn");
+            let head = &svg[..i];
+            let num = |s: &str, key: &str| -> f64 {
+                let k = s.rfind(key).unwrap() + key.len();
+                s[k..].split('"').next().unwrap().parse().unwrap()
+            };
+            (num(head, " y=\""), num(head, "cy=\""))
+        };
+        for label in ["upper", "lower"] {
+            let (y, cy) = at(label);
+            assert_eq!(y, cy, "{label}: text at y = {y}, its marker at {cy}");
+        }
+        assert!(at("lower").0 > 500.0 && at("lower").0 < fig.height() as f64);
     }
 
     #[test]
