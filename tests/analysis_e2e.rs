@@ -125,6 +125,49 @@ fn run_analyze_and_export_vtk() {
         "q*_T {q_t} vs mean of series.csv {mean}"
     );
     assert_eq!(s["params"]["entrain_dt"].as_f64(), Some(0.03));
+
+    // tracers (docs/exner.md): the grains whose tops lie above eta - 0.5 d50
+    // at the mark are the tracers, so at the mark every depth bin above
+    // z~ = 0.5 d50 is all tracer and every bin below none
+    let (code, _, err) = bedload(&["tracers", "run", "--layer-top-d50", "0.5"], d);
+    assert_eq!(code, 0, "tracers failed: {err}");
+    let csv = |p: &str| -> Vec<Vec<String>> {
+        std::fs::read_to_string(run.join(p))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(str::to_string).collect())
+            .collect()
+    };
+    let trows = csv("analysis/tracers/tracers.csv");
+    let t_mark = trows[0][0].clone();
+    let mut checked = 0;
+    for r in trows.iter().filter(|r| r[0] == t_mark && r[3] != "0") {
+        let (lo, hi): (f64, f64) = (r[1].parse().unwrap(), r[2].parse().unwrap());
+        let f: f64 = r[7].parse().unwrap();
+        if hi <= 0.5 {
+            assert_eq!(f, 1.0, "bin [{lo}, {hi}] d50 at the mark");
+            checked += 1;
+        } else if lo >= 0.5 {
+            assert_eq!(f, 0.0, "bin [{lo}, {hi}] d50 at the mark");
+            checked += 1;
+        }
+    }
+    assert!(checked >= 3, "{checked} bins checked");
+    // the Exner check: the model starts from the measured profile and keeps
+    // every fraction in [0, 1]
+    let (code, out, err) = bedload(&["exner", "run"], d);
+    assert_eq!(code, 0, "exner failed: {err}");
+    assert!(out.contains("profile RMS"), "{out}");
+    let prof = csv("analysis/exner/exner_profiles.csv");
+    for r in &prof {
+        let model: f64 = r[5].parse().unwrap();
+        assert!((0.0..=1.0).contains(&model), "{r:?}");
+        if r[0] == prof[0][0] && !r[4].is_empty() {
+            let dem: f64 = r[4].parse().unwrap();
+            assert!((model - dem).abs() < 1e-6, "at the mark: {r:?}");
+        }
+    }
     for f in [
         "fig3a_q_star",
         "fig5_frame",
