@@ -204,21 +204,28 @@ fn interrupted_and_resumed_runs_are_bit_identical() {
     assert_eq!(tree(&b), before);
 }
 
+/// `cfg` run once on each thread count of `threads`, into `dir/t{n}`.
+fn on_threads(cfg: &Config, dir: &Path, threads: &[usize]) -> Vec<PathBuf> {
+    threads
+        .iter()
+        .map(|&n| {
+            let d = dir.join(format!("t{n}"));
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap();
+            pool.install(|| run::run(cfg, &d, &opts(None), &mut Silent))
+                .unwrap();
+            d
+        })
+        .collect()
+}
+
 #[test]
 fn thread_count_does_not_change_outputs() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = on_bed();
-    let mut dirs = vec![];
-    for n in [1, 2, 4] {
-        let d = tmp.path().join(format!("t{n}"));
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap();
-        pool.install(|| run::run(&cfg, &d, &opts(None), &mut Silent))
-            .unwrap();
-        dirs.push(d);
-    }
+    let dirs = on_threads(&cfg, tmp.path(), &[1, 2, 4]);
     assert_same(&dirs[0], &dirs[1]);
     assert_same(&dirs[0], &dirs[2]);
     // stopped at the very first frame of the flow, then resumed
@@ -542,17 +549,7 @@ fn beyond_the_paper_models_keep_bits_across_threads_and_resume() {
     cfg.contact.rolling_friction = 0.1;
     cfg.time.duration = 0.02;
     cfg.validate().unwrap();
-    let mut dirs = vec![];
-    for n in [1, 2] {
-        let d = tmp.path().join(format!("t{n}"));
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap();
-        pool.install(|| run::run(&cfg, &d, &opts(None), &mut Silent))
-            .unwrap();
-        dirs.push(d);
-    }
+    let dirs = on_threads(&cfg, tmp.path(), &[1, 2]);
     assert_same(&dirs[0], &dirs[1]);
     let b = tmp.path().join("b");
     interrupt(&b, Some(&cfg), Phase::Flow, 3);

@@ -59,6 +59,18 @@ pub struct ScanReading {
     pub test: EntrainTest,
 }
 
+impl ScanReading {
+    /// The reading that `params` ask for.
+    pub fn of(params: &super::summary::AnalysisParams) -> Self {
+        ScanReading {
+            height_ref: params.height_ref,
+            event_frame: params.event_frame,
+            stationary: params.stationary,
+            test: params.entrain_test,
+        }
+    }
+}
+
 /// Entrainment events (section 4.3, eq. 19) with the default reading but
 /// for the height reference; see [`entrainment_events_read`].
 pub fn entrainment_events(

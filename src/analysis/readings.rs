@@ -91,12 +91,7 @@ pub fn reading_row(run: &RunData, name: &str, params: &AnalysisParams) -> Result
         w.u_th,
         params.entrain_dt,
         (bed.eta, bed.s_eta),
-        &ScanReading {
-            height_ref: params.height_ref,
-            event_frame: params.event_frame,
-            stationary: params.stationary,
-            test: params.entrain_test,
-        },
+        &ScanReading::of(params),
         params.bins,
         &mut warnings,
     );

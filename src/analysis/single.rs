@@ -163,12 +163,7 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         u_th,
         params.entrain_dt,
         (bed_summary.eta, bed_summary.s_eta),
-        &ScanReading {
-            height_ref: params.height_ref,
-            event_frame: params.event_frame,
-            stationary: params.stationary,
-            test: params.entrain_test,
-        },
+        &ScanReading::of(params),
         params.bins,
         &mut warnings,
     );
