@@ -54,6 +54,26 @@ pub(crate) struct Rk4Hist {
     pub vt_acc: DVec3,
 }
 
+impl Rk4Hist {
+    /// Record this stage's tangential velocity `vt` (m/s): stage 1 starts
+    /// the weighted sum, later stages add to it with their weight; Verlet
+    /// keeps no history.
+    #[inline(always)]
+    pub(crate) fn record(&mut self, mode: SpringMode, vt: DVec3) {
+        match mode {
+            SpringMode::Rk4First => {
+                self.vt_prev = vt;
+                self.vt_acc = vt;
+            }
+            SpringMode::Rk4Stage(_, w) => {
+                self.vt_prev = vt;
+                self.vt_acc += w * vt;
+            }
+            SpringMode::Verlet(_) => {}
+        }
+    }
+}
+
 /// Positions, velocities and properties a force evaluation reads.
 pub(crate) struct Kinematics<'a> {
     pub pos: &'a [DVec3],
@@ -95,17 +115,7 @@ pub(crate) fn touching<C: ContactModel>(
         SpringMode::Rk4Stage(..) => {}
     }
     if let Some(r) = hist {
-        match mode {
-            SpringMode::Rk4First => {
-                r.vt_prev = vt;
-                r.vt_acc = vt;
-            }
-            SpringMode::Rk4Stage(_, w) => {
-                r.vt_prev = vt;
-                r.vt_acc += w * vt;
-            }
-            SpringMode::Verlet(_) => {}
-        }
+        r.record(mode, vt);
     }
     cf
 }

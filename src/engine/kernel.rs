@@ -400,18 +400,7 @@ fn run_lanes<const L: usize>(
                 c.springs[k] = Batch::v(&b.s_out, l);
             }
             if rk {
-                let (r, v) = (&mut c.hist[k], Batch::v(&b.vt, l));
-                match mode {
-                    SpringMode::Rk4First => {
-                        r.vt_prev = v;
-                        r.vt_acc = v;
-                    }
-                    SpringMode::Rk4Stage(_, wgt) => {
-                        r.vt_prev = v;
-                        r.vt_acc += wgt * v;
-                    }
-                    SpringMode::Verlet(_) => {}
-                }
+                c.hist[k].record(mode, Batch::v(&b.vt, l));
             }
             c.out[k] = PairOut {
                 f: Batch::v(&b.force, l),
