@@ -39,8 +39,10 @@ pub(crate) enum SpringMode {
 }
 
 /// Force on i and the tangential force's lever (`F_t x n`, to be scaled by
-/// each radius) of one pair.
+/// each radius) of one pair (`repr(C)`: the AVX-512 kernel writes the six
+/// values by offset).
 #[derive(Clone, Copy, Default)]
+#[repr(C)]
 pub(crate) struct PairOut {
     pub f: DVec3,
     pub c: DVec3,

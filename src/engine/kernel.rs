@@ -9,6 +9,13 @@
 //! the baseline (2 lanes, SSE2 on x86-64), and the path is chosen at run
 //! time from the CPU's features ([`KernelPath`]).
 //!
+//! Each chunk runs in two passes: pass 1 tests every candidate's distance
+//! and ends the contacts that do not touch; pass 2 evaluates the touching
+//! pairs, `L` at a time. With AVX-512, pass 1 tests eight candidates at a
+//! time and pass 2 (velocity Verlet) fetches its inputs with gather and
+//! writes its outputs with scatter instructions, straight from and to the
+//! state's arrays of 3-vectors; the other paths copy them lane by lane.
+//!
 //! **The same bits on every path.** Every lane performs the IEEE operations
 //! of the scalar kernel (`engine::forces`, written with glam) in the same
 //! order: the same products and sums with the same grouping (`dot` is
@@ -17,7 +24,8 @@
 //! that takes the other side of a branch computes values that are then
 //! discarded. So a run gives identical outputs on any path and any CPU;
 //! `tests/engine.rs` forces each path and compares the bits, and the golden
-//! hashes are those of the scalar kernel.
+//! hashes are those of every path (`BEDLOAD_KERNEL=scalar cargo test
+//! --release --test golden` passes as the default does).
 
 use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
 use crate::engine::neighbor::Pair;
@@ -46,12 +54,10 @@ impl KernelPath {
     ];
 
     /// The paths chosen by default, in order of preference: those measured
-    /// faster than the scalar kernel on the bench bed. None is yet
-    /// (docs/performance.md: AVX2 1.01-1.02x, AVX-512 0.94-1.0x, 2 lanes
-    /// 0.81x, within the noise or slower: with positions and velocities
-    /// stored as arrays of 3-vectors the kernel is bound by gathering them,
-    /// not by arithmetic), so the scalar kernel runs unless one is forced.
-    const PREFERRED: [KernelPath; 1] = [KernelPath::Scalar];
+    /// faster than the scalar kernel on the bench bed (docs/performance.md,
+    /// CPU time per step, 1 thread: AVX-512 0.86-0.88x the scalar kernel's,
+    /// AVX2 0.92-0.98x, 2 lanes 1.3x, so the 2-lane path is never chosen).
+    const PREFERRED: [KernelPath; 3] = [KernelPath::Avx512, KernelPath::Avx2, KernelPath::Scalar];
 
     /// Whether this CPU can run the path.
     pub fn available(self) -> bool {
@@ -136,8 +142,147 @@ pub(crate) fn pairs_hertz_mindlin(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn run_avx512(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
-    run_lanes::<8>(law, p, c, mode)
+unsafe fn run_avx512(
+    law: HmParams,
+    p: &Kinematics,
+    mut c: Chunk,
+    mode: SpringMode,
+) -> (usize, f64) {
+    let mut hits = [0u16; MAX_CHUNK];
+    let nh = pass1_avx512(p, &mut c, mode, &mut hits);
+    if matches!(mode, SpringMode::Verlet(_)) {
+        verlet_touching_avx512(law, p, c, mode, &hits[..nh])
+    } else {
+        run_lanes_touching::<8>(law, p, c, mode, &hits[..nh])
+    }
+}
+
+/// Pass 2 with AVX-512 for velocity Verlet: the touching pairs eight at a
+/// time, their inputs fetched with gather instructions and their outputs
+/// (spring, force, lever) written with scatter instructions; the contact
+/// itself is [`Batch::compute`], as on every path.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn verlet_touching_avx512(
+    law: HmParams,
+    p: &Kinematics,
+    c: Chunk,
+    mode: SpringMode,
+    hits: &[u16],
+) -> (usize, f64) {
+    use std::arch::x86_64::*;
+    const STRIDE: usize = std::mem::size_of::<Pair>();
+    const SHIFT: usize = std::mem::offset_of!(Pair, shift);
+    const COEFFS: usize = std::mem::offset_of!(Pair, coeffs);
+    const OUT: usize = std::mem::size_of::<PairOut>() / 8;
+    // the field offsets the gathers rely on
+    const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && OUT == 6);
+    let np = p.pos.len();
+    assert!(p.vel.len() == np && p.omega.len() == np && p.radius.len() == np);
+    assert!(np < (i32::MAX / 3) as usize && c.springs.len() == c.pairs.len());
+    assert!(c.out.len() == c.pairs.len() && c.pairs.len() <= MAX_CHUNK);
+    let nh = hits.len();
+    let mut max_overlap = 0.0f64;
+    let mut b = Batch::<8>::new();
+    let (pos, vel, omega) = (
+        p.pos.as_ptr() as *const f64,
+        p.vel.as_ptr() as *const f64,
+        p.omega.as_ptr() as *const f64,
+    );
+    let rec = c.pairs.as_ptr() as *const u8;
+    let springs = c.springs.as_mut_ptr() as *mut f64;
+    let out = c.out.as_mut_ptr() as *mut f64;
+    let mut start = 0;
+    while start < nh {
+        let m = (nh - start).min(8);
+        // lanes past the end repeat the last pair (their stores repeat its values)
+        let idx: [i32; 8] = std::array::from_fn(|l| hits[start + l.min(m - 1)] as i32);
+        let mut ij = [[0i32; 8]; 2];
+        for l in 0..8 {
+            let pr = &c.pairs[idx[l] as usize];
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            assert!(i < np && j < np);
+            ij[0][l] = i as i32;
+            ij[1][l] = j as i32;
+        }
+        // SAFETY: every particle index is < np (checked above) and every
+        // pair index < the chunk's length (the hits of pass 1), so each
+        // gather and scatter stays inside its array; the scatters of
+        // repeated lanes write the same values to the same place.
+        let k = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
+        let vi = _mm256_loadu_si256(ij[0].as_ptr() as *const __m256i);
+        let vj = _mm256_loadu_si256(ij[1].as_ptr() as *const __m256i);
+        let three = _mm256_set1_epi32(3);
+        let (vi3, vj3, k3) = (
+            _mm256_mullo_epi32(vi, three),
+            _mm256_mullo_epi32(vj, three),
+            _mm256_mullo_epi32(k, three),
+        );
+        let krec = _mm256_mullo_epi32(k, _mm256_set1_epi32(STRIDE as i32));
+        let kout = _mm256_mullo_epi32(k, _mm256_set1_epi32(OUT as i32));
+        let field = |off: usize| _mm512_i32gather_pd::<1>(krec, rec.add(off) as *const f64);
+        for q in 0..3 {
+            let xi = _mm512_i32gather_pd::<8>(vi3, pos.add(q));
+            let xj = _mm512_i32gather_pd::<8>(vj3, pos.add(q));
+            let sh = field(SHIFT + 8 * q);
+            _mm512_storeu_pd(
+                b.d[q].as_mut_ptr(),
+                _mm512_sub_pd(xi, _mm512_add_pd(xj, sh)),
+            );
+            let ui = _mm512_i32gather_pd::<8>(vi3, vel.add(q));
+            let uj = _mm512_i32gather_pd::<8>(vj3, vel.add(q));
+            _mm512_storeu_pd(b.vij[q].as_mut_ptr(), _mm512_sub_pd(ui, uj));
+            _mm512_storeu_pd(
+                b.oi[q].as_mut_ptr(),
+                _mm512_i32gather_pd::<8>(vi3, omega.add(q)),
+            );
+            _mm512_storeu_pd(
+                b.oj[q].as_mut_ptr(),
+                _mm512_i32gather_pd::<8>(vj3, omega.add(q)),
+            );
+            let sq = _mm512_i32gather_pd::<8>(k3, springs.add(q) as *const f64);
+            _mm512_storeu_pd(b.spring[q].as_mut_ptr(), sq);
+        }
+        _mm512_storeu_pd(
+            b.ri.as_mut_ptr(),
+            _mm512_i32gather_pd::<8>(vi, p.radius.as_ptr()),
+        );
+        _mm512_storeu_pd(
+            b.rj.as_mut_ptr(),
+            _mm512_i32gather_pd::<8>(vj, p.radius.as_ptr()),
+        );
+        use crate::laws::contact::PairCoeffs as Pc;
+        _mm512_storeu_pd(
+            b.kn.as_mut_ptr(),
+            field(COEFFS + std::mem::offset_of!(Pc, kn)),
+        );
+        _mm512_storeu_pd(
+            b.kt.as_mut_ptr(),
+            field(COEFFS + std::mem::offset_of!(Pc, kt)),
+        );
+        _mm512_storeu_pd(
+            b.en.as_mut_ptr(),
+            field(COEFFS + std::mem::offset_of!(Pc, en)),
+        );
+        _mm512_storeu_pd(
+            b.et.as_mut_ptr(),
+            field(COEFFS + std::mem::offset_of!(Pc, et)),
+        );
+        b.compute(law, mode);
+        for q in 0..3 {
+            let s_out = _mm512_loadu_pd(b.s_out[q].as_ptr());
+            _mm512_i32scatter_pd::<8>(springs.add(q), k3, s_out);
+            let f = _mm512_loadu_pd(b.force[q].as_ptr());
+            _mm512_i32scatter_pd::<8>(out.add(q), kout, f);
+            let lever = _mm512_loadu_pd(b.lever[q].as_ptr());
+            _mm512_i32scatter_pd::<8>(out.add(3 + q), kout, lever);
+        }
+        for l in 0..m {
+            max_overlap = max_overlap.max(b.delta[l]);
+        }
+        start += 8;
+    }
+    (nh, max_overlap)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -361,29 +506,150 @@ pub(crate) const MAX_CHUNK: usize = 1024;
 fn run_lanes<const L: usize>(
     law: HmParams,
     p: &Kinematics,
-    c: Chunk,
+    mut c: Chunk,
     mode: SpringMode,
 ) -> (usize, f64) {
     let n = c.pairs.len();
     assert!(n <= MAX_CHUNK);
-    let rk = !matches!(mode, SpringMode::Verlet(_));
-    // pass 1 (scalar): which pairs touch; the others end their contact now
     let mut hits = [0u16; MAX_CHUNK];
     let mut nh = 0;
     for k in 0..n {
-        let pr = &c.pairs[k];
-        let (i, j) = (pr.i as usize, pr.j as usize);
-        let d = p.pos[i] - (p.pos[j] + pr.shift);
-        let rs = p.radius[i] + p.radius[j];
-        if d.length_squared() < rs * rs {
-            hits[nh] = k as u16;
-            nh += 1;
-        } else {
-            let h = if rk { Some(&mut c.hist[k]) } else { None };
-            crate::engine::forces::separated(&mut c.springs[k], h, mode);
-            c.out[k] = PairOut::default();
-        }
+        pass1_one(p, &mut c, k, mode, &mut hits, &mut nh);
     }
+    run_lanes_touching::<L>(law, p, c, mode, &hits[..nh])
+}
+
+/// Pass 1 for pair `k` of the chunk: whether it touches (then its index is
+/// appended to `hits`); if not, its contact ends now.
+#[inline(always)]
+fn pass1_one(
+    p: &Kinematics,
+    c: &mut Chunk,
+    k: usize,
+    mode: SpringMode,
+    hits: &mut [u16; MAX_CHUNK],
+    nh: &mut usize,
+) {
+    let pr = &c.pairs[k];
+    let (i, j) = (pr.i as usize, pr.j as usize);
+    let d = p.pos[i] - (p.pos[j] + pr.shift);
+    let rs = p.radius[i] + p.radius[j];
+    if d.length_squared() < rs * rs {
+        hits[*nh] = k as u16;
+        *nh += 1;
+    } else {
+        end_contact(c, k, mode);
+    }
+}
+
+/// Pair `k` of the chunk does not touch: spring, RK4 history and output end.
+#[inline(always)]
+fn end_contact(c: &mut Chunk, k: usize, mode: SpringMode) {
+    let h = if matches!(mode, SpringMode::Verlet(_)) {
+        None
+    } else {
+        Some(&mut c.hist[k])
+    };
+    crate::engine::forces::separated(&mut c.springs[k], h, mode);
+    c.out[k] = PairOut::default();
+}
+
+/// Pass 1 with AVX-512: the distance test of eight candidates at a time,
+/// their positions, shifts and radii fetched with gather instructions. The
+/// operations are the scalar test's, `|x_i - (x_j + s)|^2 < (r_i + r_j)^2`
+/// with the same grouping, so the same pairs touch.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f")]
+unsafe fn pass1_avx512(
+    p: &Kinematics,
+    c: &mut Chunk,
+    mode: SpringMode,
+    hits: &mut [u16; MAX_CHUNK],
+) -> usize {
+    use std::arch::x86_64::*;
+    let n = c.pairs.len();
+    let np = p.pos.len();
+    assert!(p.radius.len() == np && np < (i32::MAX / 3) as usize);
+    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n);
+    let pos = p.pos.as_ptr() as *const f64;
+    let rad = p.radius.as_ptr();
+    const STRIDE: usize = std::mem::size_of::<Pair>();
+    const SHIFT: usize = std::mem::offset_of!(Pair, shift);
+    // byte offsets of the eight lanes' shifts from the first pair's record
+    let lane_off = _mm256_setr_epi32(
+        SHIFT as i32,
+        (STRIDE + SHIFT) as i32,
+        (2 * STRIDE + SHIFT) as i32,
+        (3 * STRIDE + SHIFT) as i32,
+        (4 * STRIDE + SHIFT) as i32,
+        (5 * STRIDE + SHIFT) as i32,
+        (6 * STRIDE + SHIFT) as i32,
+        (7 * STRIDE + SHIFT) as i32,
+    );
+    let mut nh = 0;
+    let mut k = 0;
+    while k + 8 <= n {
+        let (mut ii, mut jj) = ([0i32; 8], [0i32; 8]);
+        for l in 0..8 {
+            let pr = &c.pairs[k + l];
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            assert!(i < np && j < np);
+            (ii[l], jj[l]) = (i as i32, j as i32);
+        }
+        // SAFETY: every index was checked to be < np, the length of `pos`
+        // (3 np f64) and `radius`; the shifts lie inside pairs k..k+8 (< n).
+        let vi = _mm256_loadu_si256(ii.as_ptr() as *const __m256i);
+        let vj = _mm256_loadu_si256(jj.as_ptr() as *const __m256i);
+        let three = _mm256_set1_epi32(3);
+        let (vi3, vj3) = (_mm256_mullo_epi32(vi, three), _mm256_mullo_epi32(vj, three));
+        let rec = (c.pairs.as_ptr() as *const u8).add(k * STRIDE) as *const f64;
+        let comp = |q: usize| {
+            let xi = _mm512_i32gather_pd::<8>(vi3, pos.add(q));
+            let xj = _mm512_i32gather_pd::<8>(vj3, pos.add(q));
+            let sh =
+                _mm512_i32gather_pd::<1>(lane_off, (rec as *const u8).add(8 * q) as *const f64);
+            _mm512_sub_pd(xi, _mm512_add_pd(xj, sh))
+        };
+        let (dx, dy, dz) = (comp(0), comp(1), comp(2));
+        let r2 = _mm512_add_pd(
+            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+            _mm512_mul_pd(dz, dz),
+        );
+        let rs = _mm512_add_pd(
+            _mm512_i32gather_pd::<8>(vi, rad),
+            _mm512_i32gather_pd::<8>(vj, rad),
+        );
+        let touch = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, _mm512_mul_pd(rs, rs));
+        for l in 0..8 {
+            hits[nh] = (k + l) as u16;
+            nh += ((touch >> l) & 1) as usize;
+        }
+        let mut apart = !touch;
+        while apart != 0 {
+            let l = apart.trailing_zeros() as usize;
+            apart &= apart - 1;
+            end_contact(c, k + l, mode);
+        }
+        k += 8;
+    }
+    while k < n {
+        pass1_one(p, c, k, mode, hits, &mut nh);
+        k += 1;
+    }
+    nh
+}
+
+/// Pass 2 of a chunk: the touching pairs `hits`, `L` at a time.
+#[inline(always)]
+fn run_lanes_touching<const L: usize>(
+    law: HmParams,
+    p: &Kinematics,
+    c: Chunk,
+    mode: SpringMode,
+    hits: &[u16],
+) -> (usize, f64) {
+    let rk = !matches!(mode, SpringMode::Verlet(_));
+    let nh = hits.len();
     // pass 2 (lanes): the touching pairs
     let mut max_overlap = 0.0f64;
     let mut b = Batch::<L>::new();
