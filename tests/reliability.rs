@@ -577,3 +577,56 @@ fn beyond_the_paper_models_keep_bits_across_threads_and_resume() {
         std::fs::read(dirs[0].join("series.csv")).unwrap()
     );
 }
+
+/// A run gives the same bits on a CPU without AVX2 and FMA. glibc picks
+/// the code of `log`, `exp`, `pow`, ... at load time from the CPU's
+/// features, and its FMA and SSE2 versions round some arguments
+/// differently (1 in ~2e5 logarithms here), so a law written with `f64::ln`
+/// gives other bits on another CPU generation, and a checkpoint does not
+/// resume bit-identically there. bedload takes every transcendental function
+/// of the physics from the pure-Rust `libm`. The older CPU is emulated with
+/// glibc's tunables, which hide AVX2 and FMA from glibc's dispatch, and the
+/// portable (SSE2) pair kernel on two threads; the reference is this CPU's
+/// default kernel on one thread. With `f64::ln` in the log law (commit
+/// 5998111) the snapshots of this 2000-step flow differ.
+#[cfg(all(target_os = "linux", target_arch = "x86_64", target_env = "gnu"))]
+#[test]
+fn a_cpu_without_avx2_or_fma_gives_the_same_bits() {
+    let tmp = tempfile::tempdir().unwrap();
+    let bed = Path::new(env!("CARGO_MANIFEST_DIR")).join("bench/bed-3000.csv");
+    let cfg = tmp.path().join("xcpu.toml");
+    std::fs::write(
+        &cfg,
+        format!(
+            "version = 1\nname = \"xcpu\"\n[particles]\nbed = \"{}\"\n[time]\n\
+             integrator = \"verlet\"\nspinup = 0.0\nduration = 0.01\noutput_interval = 0.005\n",
+            bed.display()
+        ),
+    )
+    .unwrap();
+    let run = |dir: &str, threads: &str, env: &[(&str, &str)]| {
+        let out = tmp.path().join(dir);
+        let mut c = Command::new(env!("CARGO_BIN_EXE_bedload"));
+        c.args(["run", cfg.to_str().unwrap(), "--out", out.to_str().unwrap()])
+            .args(["--threads", threads])
+            .env_remove("GLIBC_TUNABLES")
+            .env_remove("BEDLOAD_KERNEL")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null());
+        for (k, v) in env {
+            c.env(k, v);
+        }
+        assert!(c.status().unwrap().success(), "{dir}: bedload run failed");
+        out
+    };
+    let here = run("here", "1", &[]);
+    let older = run(
+        "older",
+        "2",
+        &[
+            ("GLIBC_TUNABLES", "glibc.cpu.hwcaps=-AVX2,-FMA"),
+            ("BEDLOAD_KERNEL", "portable"),
+        ],
+    );
+    assert_same(&here, &older);
+}

@@ -363,8 +363,8 @@ impl Config {
             }
             SizeDistribution::Lognormal => {
                 let dm = s.lognormal().median;
-                let ls = s.sigma_g.ln();
-                std::f64::consts::PI / 6.0 * dm.powi(3) * (4.5 * ls * ls).exp()
+                let ls = libm::log(s.sigma_g);
+                std::f64::consts::PI / 6.0 * dm.powi(3) * libm::exp(4.5 * ls * ls)
             }
         }
     }

@@ -443,13 +443,13 @@ pub fn rotate_into_plane(s: DVec3, n: DVec3) -> DVec3 {
 /// grains separate slightly earlier and e is slightly larger.
 pub fn restitution_from_alpha(alpha: f64) -> f64 {
     // -ln e = alpha pi / sqrt(5 - alpha^2)
-    (-alpha * std::f64::consts::PI / (5.0 - alpha * alpha).sqrt()).exp()
+    libm::exp(-alpha * std::f64::consts::PI / (5.0 - alpha * alpha).sqrt())
 }
 
 /// Hertz contact duration of an undamped impact, s: `t_c = 2.868 (m_eff^2 /
 /// (r_eff E_eff^2 v))^(1/5)` (= 2.9432 delta_max / v).
 pub fn hertz_contact_time(r_eff: f64, m_eff: f64, e_eff: f64, v: f64) -> f64 {
-    let dmax = (15.0 * m_eff * v * v / (16.0 * e_eff * r_eff.sqrt())).powf(0.4);
+    let dmax = libm::pow(15.0 * m_eff * v * v / (16.0 * e_eff * r_eff.sqrt()), 0.4);
     2.943_21 * dmax / v
 }
 

@@ -14,7 +14,7 @@ use glam::DVec3;
 pub fn log_law_velocity(h: f64, u_tau: f64, kappa: f64, z0: f64) -> f64 {
     let zeta = h + z0;
     if zeta > z0 {
-        u_tau / kappa * (zeta / z0).ln()
+        u_tau / kappa * libm::log(zeta / z0)
     } else {
         0.0
     }

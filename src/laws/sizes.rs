@@ -16,8 +16,8 @@ use rand_pcg::Pcg64;
 /// sigma_g)` or `d50`, m.
 pub fn number_median(d50: f64, sigma_g: f64, by_volume: bool) -> f64 {
     if by_volume {
-        let l = sigma_g.ln();
-        d50 * (-3.0 * l * l).exp()
+        let l = libm::log(sigma_g);
+        d50 * libm::exp(-3.0 * l * l)
     } else {
         d50
     }
@@ -38,12 +38,12 @@ pub struct Lognormal {
 impl Lognormal {
     /// Largest diameter the distribution can give, m.
     pub fn max_diameter(&self) -> f64 {
-        self.median * (self.truncation * self.sigma_g.ln()).exp()
+        self.median * libm::exp(self.truncation * libm::log(self.sigma_g))
     }
 
     /// Draw `n` diameters, m.
     pub fn draw(&self, n: usize, rng: &mut Pcg64) -> Vec<f64> {
-        let (dm, ls) = (self.median, self.sigma_g.ln());
+        let (dm, ls) = (self.median, libm::log(self.sigma_g));
         if self.truncation == 0.0 {
             return vec![dm; n];
         }
