@@ -10,15 +10,18 @@
 //!
 //! Files: moments, histograms, densities and goodness of fit here; least
 //! squares (linear, Levenberg-Marquardt) in `lsq.rs`; density fits and the
-//! across-run fits (eqs. 15, 18, Brownlie) in `fits.rs`.
+//! across-run fits (eqs. 15, 18, Brownlie) in `fits.rs`; correlation times
+//! and the block bootstrap in `bootstrap.rs`.
 
 use serde::{Deserialize, Serialize};
 
+mod bootstrap;
 mod fits;
 mod lsq;
 #[cfg(test)]
 mod tests;
 
+pub use bootstrap::*;
 pub use fits::*;
 pub use lsq::*;
 

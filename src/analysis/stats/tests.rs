@@ -213,3 +213,149 @@ fn brownlie_standard_grains() {
     let t = brownlie_tau_c(re);
     assert!((t - 0.0529).abs() < 0.00005, "Brownlie {t}");
 }
+
+/// AR(1) series x_t = phi x_{t-1} + e_t with unit innovations, started in
+/// its stationary distribution (variance 1 / (1 - phi^2)).
+fn ar1(rng: &mut rand_pcg::Pcg64, phi: f64, n: usize) -> Vec<f64> {
+    let mut x = normal(rng, 0.0, (1.0 / (1.0 - phi * phi)).sqrt());
+    (0..n)
+        .map(|_| {
+            let v = x;
+            x = phi * x + normal(rng, 0.0, 1.0);
+            v
+        })
+        .collect()
+}
+
+/// tau_int of AR(1) is (1 + phi) / (2 (1 - phi)): 1.5 for phi = 0.5, 4.5
+/// for phi = 0.8; white noise gives 1/2. With n = 100 000 the estimator's
+/// relative standard error is about sqrt(2 (2M + 1) / n) < 4 % (M ~ 5 tau);
+/// we allow 10 %.
+#[test]
+fn integrated_time_of_ar1() {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+    for phi in [0.0, 0.5, 0.8] {
+        let x = ar1(&mut rng, phi, 100_000);
+        let t = integrated_time(&x);
+        let want = (1.0 + phi) / (2.0 * (1.0 - phi));
+        assert!(t.converged, "phi {phi}");
+        assert!(
+            (t.tau_int - want).abs() <= 0.1 * want,
+            "phi {phi}: tau_int {} against {want}",
+            t.tau_int
+        );
+    }
+    assert_eq!(integrated_time(&[1.0; 10]).tau_int, 0.5);
+}
+
+#[test]
+fn quantiles_and_resamples_by_hand() {
+    let x = [1.0, 2.0, 3.0, 4.0, 5.0];
+    assert_eq!(quantile_sorted(&x, 0.0), 1.0);
+    assert_eq!(quantile_sorted(&x, 0.5), 3.0);
+    assert_eq!(quantile_sorted(&x, 0.025), 1.1);
+    assert_eq!(quantile_sorted(&x, 1.0), 5.0);
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(1);
+    let idx = circular_block_resample(10, 4, &mut rng);
+    assert_eq!(idx.len(), 10);
+    // consecutive (mod 10) inside each block of 4
+    for b in idx.chunks(4) {
+        for w in b.windows(2) {
+            assert_eq!(w[1], (w[0] + 1) % 10);
+        }
+    }
+    let w = circular_block_weights(10, 4, &mut rng);
+    assert_eq!(w.iter().sum::<u32>(), 10);
+}
+
+/// The circular block bootstrap of the mean of AR(1) data (phi = 0.5,
+/// n = 4000, blocks of 10 tau_int = 15) against the analytic standard error
+/// sqrt(sigma^2 / n (1 + phi) / (1 - phi)), sigma^2 = 1 / (1 - phi^2): the
+/// bootstrap's standard error and the half-width of its 95 % interval / 1.96
+/// agree within 15 % (sampling error of the bootstrap variance ~ sqrt(4/3
+/// b/n) = 7 %, i.e. 3.5 % in the SE; block bias ~ 1/(0.75 b) = 9 % in the
+/// variance, 4.5 % in the SE). Then coverage: of 100 series (n = 1000,
+/// 500 resamples each) the 95 % interval holds the true mean 0 in at least
+/// 85 (binomial: 95 +- 2.2, less the block bias).
+#[test]
+fn block_bootstrap_of_ar1_mean_matches_the_analytic_error() {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(11);
+    let phi: f64 = 0.5;
+    let var = 1.0 / (1.0 - phi * phi);
+    let (n, block) = (4000, 15);
+    let x = ar1(&mut rng, phi, n);
+    let se_true = (var / n as f64 * (1.0 + phi) / (1.0 - phi)).sqrt();
+    let reps: Vec<f64> = (0..2000)
+        .map(|_| {
+            let w = circular_block_weights(n, block, &mut rng);
+            x.iter()
+                .zip(&w)
+                .map(|(v, &k)| v * f64::from(k))
+                .sum::<f64>()
+                / n as f64
+        })
+        .collect();
+    let iv = percentile_interval(mean(&x), &reps).unwrap();
+    assert_eq!(iv.replicates, 2000);
+    assert!(
+        (iv.se / se_true - 1.0).abs() < 0.15,
+        "se {} against {se_true}",
+        iv.se
+    );
+    let half = 0.5 * (iv.hi - iv.lo) / 1.96;
+    assert!(
+        (half / se_true - 1.0).abs() < 0.15,
+        "half-width {half} against {se_true}"
+    );
+
+    let mut covered = 0;
+    for _ in 0..100 {
+        let x = ar1(&mut rng, phi, 1000);
+        let reps: Vec<f64> = (0..500)
+            .map(|_| {
+                let w = circular_block_weights(1000, block, &mut rng);
+                x.iter()
+                    .zip(&w)
+                    .map(|(v, &k)| v * f64::from(k))
+                    .sum::<f64>()
+                    / 1000.0
+            })
+            .collect();
+        covered += usize::from(percentile_interval(mean(&x), &reps).unwrap().contains(0.0));
+    }
+    assert!((85..=100).contains(&covered), "covered {covered} of 100");
+}
+
+/// The parametric bootstrap of the eq. 15 fit (the propagation of Table
+/// 3's intervals to Table 4): data from a_q = 2.59, tau_c* = 0.051 at the
+/// paper's seven tau* with 5 % Gaussian noise; over 200 data sets the 95 %
+/// intervals (400 resamples, the known noise as the per-run errors) hold
+/// the true a_q and tau_c* in 85 % to 100 % of the cases (binomial 95 +- 1.5 %).
+#[test]
+fn parametric_fit_intervals_cover_the_truth() {
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(5);
+    let tau = [0.1193, 0.1052, 0.1044, 0.0915, 0.0908, 0.0844, 0.0757];
+    let (a, tc) = (2.59, 0.051);
+    let truth: Vec<f64> = tau.iter().map(|&t| eq15(t, a, tc)).collect();
+    let se: Vec<f64> = truth.iter().map(|q| 0.05 * q).collect();
+    let (mut ca, mut ct) = (0, 0);
+    let trials = 200;
+    for _ in 0..trials {
+        let q: Vec<f64> = truth
+            .iter()
+            .zip(&se)
+            .map(|(v, s)| v + s * standard_normal(&mut rng))
+            .collect();
+        let f = fit_eq15_linearised(&tau, &q).unwrap();
+        let reps = parametric_replicates(&q, &se, 400, 2, &mut rng, |y| {
+            fit_eq15_linearised(&tau, y)
+                .ok()
+                .map(|f| vec![f.a_q, f.tau_c])
+        });
+        ca += usize::from(percentile_interval(f.a_q, &reps[0]).unwrap().contains(a));
+        ct += usize::from(percentile_interval(f.tau_c, &reps[1]).unwrap().contains(tc));
+    }
+    for (name, c) in [("a_q", ca), ("tau_c", ct)] {
+        assert!(c >= trials * 85 / 100, "{name}: covered {c} of {trials}");
+    }
+}
