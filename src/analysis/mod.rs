@@ -10,6 +10,7 @@
 //!   and [`entrainment`] (section 4.3, eq. 19); parameters and results in
 //!   [`summary`] ([`AnalysisParams`], [`Summary`]); output (CSVs and Figs.
 //!   3a, 5, 6, 8) in the private `report`.
+//! - [`uncertainty`]: block-bootstrap intervals of a run's Table 3 numbers.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
 //! - [`paper`]: the paper's runs, results and the published relations.
 //! - [`tracers`]: tracers marked and followed in a run; [`exner_check`]:
@@ -35,6 +36,7 @@ pub mod summary;
 pub mod surface;
 pub mod tracers;
 pub mod transport;
+pub mod uncertainty;
 
 pub use crate::io::rundir::{is_run_finished, run_status, Manifest, RunData};
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};

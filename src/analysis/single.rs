@@ -218,7 +218,23 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         entrainment: entr,
         warnings,
         files: Vec::new(),
+        intervals: None,
     };
+    summary.intervals = Some(super::uncertainty::run_intervals(
+        &super::uncertainty::RunSeries {
+            run,
+            frames: frames.clone(),
+            u_th,
+            column_size_d50: params.column_size_d50,
+            stationary: params.stationary,
+            bins: params.bins,
+            q_star: &tr.q_star,
+            bed: &summary.bed,
+            entrainment: &summary.entrainment,
+            scan: &scan,
+        },
+        super::uncertainty::RESAMPLES,
+    ));
 
     let input = ReportInput {
         transport: &tr,

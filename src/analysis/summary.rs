@@ -335,6 +335,11 @@ pub struct Summary {
     pub warnings: Vec<String>,
     /// Files written (relative to the run directory).
     pub files: Vec<String>,
+    /// Block-bootstrap intervals of the Table 3 numbers and the measured
+    /// correlation times (docs/analysis.md, "Intervals"); absent in
+    /// summaries written before they existed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intervals: Option<super::uncertainty::RunIntervals>,
 }
 
 impl Summary {

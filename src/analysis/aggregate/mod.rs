@@ -7,6 +7,7 @@ use std::path::Path;
 use anyhow::{bail, Context, Result};
 
 mod figures;
+pub mod intervals;
 mod tables;
 use serde::{Deserialize, Serialize};
 
@@ -74,6 +75,9 @@ pub struct AggregateRow {
     pub in_fits: bool,
     /// The run's scale note.
     pub scale_note: Option<String>,
+    /// The run's block-bootstrap intervals (from its summary.json).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub intervals: Option<crate::analysis::uncertainty::RunIntervals>,
 }
 
 /// The across-run results; written to `aggregate.json`.
@@ -97,6 +101,9 @@ pub struct Aggregate {
     pub warnings: Vec<String>,
     /// Files written (relative to the output directory).
     pub files: Vec<String>,
+    /// Intervals of the fits propagated from the runs' intervals.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit_intervals: Option<intervals::FitIntervals>,
 }
 
 /// [`aggregate_with`] with default options.
@@ -189,6 +196,7 @@ pub fn aggregate_with(
             events: s.entrainment.events,
             in_fits: !opts.fit_exclude.contains(l),
             scale_note: s.scale_note.clone(),
+            intervals: s.intervals.clone(),
         })
         .collect();
     let fit_rows: Vec<&AggregateRow> = rows.iter().filter(|r| r.in_fits).collect();
@@ -235,6 +243,19 @@ pub fn aggregate_with(
     let re_p = stats::particle_reynolds(first.d50, first.s, first.g, first.nu);
     let brownlie = stats::brownlie_tau_c(re_p);
 
+    let fit_iv = match intervals::fit_intervals(
+        &fit_rows,
+        (lin.as_ref(), nl.as_ref(), rough.as_ref()),
+        opts.tau_c_roughness,
+        tau_c_r,
+    ) {
+        Ok(f) => Some(f),
+        Err(e) => {
+            warnings.push(format!("Table 4 intervals: {e}"));
+            None
+        }
+    };
+
     let mut files = tables::table3(out_dir, &rows, &tag)?;
     files.extend(tables::table4(
         out_dir,
@@ -242,6 +263,7 @@ pub fn aggregate_with(
         (tau_c_r, brownlie, re_p),
         &fit_rows,
         &tag,
+        fit_iv.as_ref(),
     )?);
 
     if opts.figures {
@@ -270,6 +292,7 @@ pub fn aggregate_with(
             .iter()
             .map(|p| p.strip_prefix(out_dir).unwrap_or(p).display().to_string())
             .collect(),
+        fit_intervals: fit_iv,
     };
     agg.files.push("aggregate.json".into());
     let p = out_dir.join("aggregate.json");
