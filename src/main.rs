@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 mod cli;
 use cli::progress::Reporter;
-use cli::{bench, commands, estimate, exner, export, progress, summary};
+use cli::{bench, commands, estimate, exner, export, progress, report, summary};
 
 #[derive(Parser)]
 #[command(
@@ -96,6 +96,9 @@ enum Cmd {
     Tracers(exner::TracersArgs),
     /// The probabilistic Exner tracer model fed by a run's (or a sweep's) closures, against the run's own tracers (docs/exner.md).
     Exner(exner::ExnerArgs),
+    /// The validation report of a sweep: every Table 3 and 4 number beside the paper's, with
+    /// intervals, the figures, the readings and a verdict per claim (docs/validation.md).
+    Report(report::ReportArgs),
     /// Export a run's snapshots for other tools.
     Export {
         #[command(subcommand)]
@@ -170,6 +173,7 @@ fn main() {
         Cmd::Sweep(args) => commands::sweep(args),
         Cmd::Tracers(args) => exner::tracers(args),
         Cmd::Exner(args) => exner::exner(args),
+        Cmd::Report(args) => report::report(args),
         Cmd::Export { what } => export::export(what),
     };
     if let Err(e) = res {

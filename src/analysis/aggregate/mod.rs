@@ -9,6 +9,7 @@ use anyhow::{bail, Context, Result};
 mod figures;
 pub mod intervals;
 mod tables;
+pub mod validation;
 use serde::{Deserialize, Serialize};
 
 use super::paper;
