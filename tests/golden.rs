@@ -1,6 +1,7 @@
 //! Golden hashes: the SHA-256 of every output of a short demo-like run
 //! (fill, settle, roughen, flow; velocity Verlet and RK4; 1 and 2 threads),
-//! of its analysis, and of a two-run sweep's tables, against
+//! of its analysis, of a two-run sweep's tables and of its validation
+//! report (`bedload report`), against
 //! `tests/golden/hashes.txt`.
 //!
 //! A refactor or a speed-up must not change one bit. When a stated physics
@@ -210,6 +211,8 @@ fn outputs_match_the_golden_hashes() {
         ],
         &d,
     );
+    // the validation report of the sweep (intervals and verdicts included)
+    bedload(&["report", "sw", "--out", "report"], &d);
 
     let mut got = BTreeMap::new();
     for sub in [
@@ -218,6 +221,7 @@ fn outputs_match_the_golden_hashes() {
         "run-rk4-t1",
         "run-rk4-t2",
         "sw",
+        "report",
     ] {
         got.extend(hashes(&d.join(sub), &d));
     }
