@@ -421,6 +421,29 @@ impl Summary {
                 row.run, row.q_star, row.eta_mm, row.s_eta_hat, row.z_e_hat, row.s_e_hat
             );
         }
+        if let Some(iv) = &self.intervals {
+            let r = |i: Option<super::stats::Interval>, p: usize| {
+                i.map_or("n/a".to_string(), |i| {
+                    format!("[{:.p$}, {:.p$}]", i.lo, i.hi)
+                })
+            };
+            let _ = writeln!(
+                s,
+                "  95 % intervals ({} block-bootstrap resamples, blocks of {:.2} s{}): q* {}, eta {} mm, s_eta/d50 {}, z~_e/d50 {}, s_e/d50 {}, z~_e/s_eta {}",
+                iv.resamples,
+                iv.block_s,
+                if iv.block_capped { ", capped" } else { "" },
+                r(iv.q_star, 4),
+                r(iv.eta_mm, 2),
+                r(iv.s_eta_d50, 3),
+                r(iv.z_e_d50, 3),
+                r(iv.s_e_d50, 3),
+                r(iv.z_e_over_s_eta, 2)
+            );
+            for w in &iv.warnings {
+                let _ = writeln!(s, "  warning (intervals): {w}");
+            }
+        }
         for w in &self.warnings {
             let _ = writeln!(s, "  warning: {w}");
         }
