@@ -114,6 +114,7 @@ fn trajectories() -> RunData {
         vel,
         diameter: vec![D50; n],
         fixed: vec![false, false, true, false],
+        class: Vec::new(),
     }
 }
 

@@ -373,6 +373,7 @@ mod tests {
             vel,
             diameter: vec![D; 6],
             fixed: vec![false, false, false, false, false, true],
+            class: Vec::new(),
         };
         let p = TracerParams {
             mark_time: 0.0,

@@ -62,6 +62,30 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "diameters for distribution = \"list\" (cycled), m",
     ),
     (
+        "particles.classes",
+        "grain classes of a mixture ([[particles.classes]]: name, fraction, d50, sigma_g, density); [] = one material (the paper's)",
+    ),
+    (
+        "particles.classes.name",
+        "class name: letters, digits, _ and -; unique",
+    ),
+    (
+        "particles.classes.fraction",
+        "fraction of the bed's solid volume in the class, in (0, 1]; the fractions sum to 1",
+    ),
+    (
+        "particles.classes.d50",
+        "median diameter of the class, m, in (0, 0.1] (weighting and truncation of particles.size)",
+    ),
+    (
+        "particles.classes.sigma_g",
+        "geometric standard deviation of the class, >= 1 (default 1: uniform)",
+    ),
+    (
+        "particles.classes.density",
+        "grain density of the class, kg/m^3, > 0 (> flow.density when submerged); absent: particles.density",
+    ),
+    (
         "contact",
         "Hertz-Mindlin contact with Tsuji damping and Coulomb friction",
     ),

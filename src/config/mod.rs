@@ -21,3 +21,4 @@ pub use format::{num, round_sig, toml_float};
 pub use overrides::{apply_overrides, nearest_hint};
 pub use presets::{PAPER_TABLE2, PRESETS};
 pub use schema::*;
+pub use validate::{FRACTION_TOLERANCE, MAX_CLASSES};

@@ -59,6 +59,9 @@ pub struct Particles {
     /// Coulomb friction coefficient mu (particle-particle and particle-wall).
     pub friction: f64,
     pub size: Size,
+    /// Grain classes of a mixture (beyond the paper; empty: one material,
+    /// sizes from `size`, the paper's bed).
+    pub classes: Vec<GrainClass>,
     /// Path to a settled bed (particle CSV, e.g. a previous run's `bed.csv`);
     /// fill/settle/roughen are skipped. Empty: none.
     pub bed: String,
@@ -98,6 +101,38 @@ pub struct Size {
     pub truncation: f64,
     /// Diameters for `distribution = "list"` (cycled to fill N), m.
     pub diameters: Vec<f64>,
+}
+
+/// One grain class of a mixture (`[[particles.classes]]`): a lognormal
+/// size law with the `truncation` and `weighting` of `[particles.size]`,
+/// and its own density.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GrainClass {
+    /// Name (letters, digits, `_`, `-`), used in the analysis outputs.
+    pub name: String,
+    /// Fraction of the bed's solid volume in this class (the fractions sum to 1).
+    pub fraction: f64,
+    /// Median diameter of the class, m (by volume or number as
+    /// `particles.size.weighting` says).
+    pub d50: f64,
+    /// Geometric standard deviation of the class (1 = uniform).
+    pub sigma_g: f64,
+    /// Grain density of the class, kg/m^3 (absent: `particles.density`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub density: Option<f64>,
+}
+
+impl Default for GrainClass {
+    fn default() -> Self {
+        GrainClass {
+            name: String::new(),
+            fraction: 0.0,
+            d50: 0.0,
+            sigma_g: 1.0,
+            density: None,
+        }
+    }
 }
 
 /// Contact law parameters (Hertz-Mindlin with Tsuji damping).
@@ -379,6 +414,7 @@ impl Default for Particles {
             poisson_ratio: 0.2,
             friction: 0.5,
             size: Size::default(),
+            classes: Vec::new(),
             bed: String::new(),
             initial: String::new(),
         }
@@ -403,6 +439,79 @@ impl Size {
                 .collect(),
             SizeDistribution::Lognormal => self.lognormal().draw(n, rng),
         }
+    }
+}
+
+impl Particles {
+    /// The lognormal law of class `c` (the truncation and weighting of
+    /// `size`).
+    pub fn class_law(&self, c: &GrainClass) -> Lognormal {
+        let s = &self.size;
+        Lognormal {
+            median: number_median(c.d50, c.sigma_g, s.weighting == Weighting::Volume),
+            sigma_g: c.sigma_g,
+            truncation: s.truncation,
+        }
+    }
+
+    /// Density of class `c`, kg/m^3.
+    pub fn class_density(&self, c: &GrainClass) -> f64 {
+        c.density.unwrap_or(self.density)
+    }
+
+    /// The grain density of each class, kg/m^3 (empty without classes).
+    pub fn class_densities(&self) -> Vec<f64> {
+        self.classes.iter().map(|c| self.class_density(c)).collect()
+    }
+
+    /// Lightest grain density of the bed, kg/m^3.
+    pub fn min_density(&self) -> f64 {
+        self.classes
+            .iter()
+            .map(|c| self.class_density(c))
+            .fold(self.density, f64::min)
+    }
+
+    /// Probability that a drawn grain belongs to each class: the volume
+    /// fractions divided by the mean grain volume of the class,
+    /// `p_i = (f_i / <d_i^3>) / sum_j (f_j / <d_j^3>)` (empty without
+    /// classes).
+    pub fn class_probabilities(&self) -> Vec<f64> {
+        let w: Vec<f64> = self
+            .classes
+            .iter()
+            .map(|c| c.fraction / self.class_law(c).mean_cube())
+            .collect();
+        let total: f64 = w.iter().sum();
+        w.iter().map(|x| x / total).collect()
+    }
+
+    /// Draw `n` grains: their diameters, m, and (with classes) their class
+    /// indices. Without classes the diameters are `size.draw` and the
+    /// classes empty; with classes each grain first draws its class (one
+    /// uniform deviate against the cumulative [`Self::class_probabilities`])
+    /// and then its diameter from that class's law.
+    pub fn draw(&self, n: usize, rng: &mut rand_pcg::Pcg64) -> (Vec<f64>, Vec<u8>) {
+        use rand::Rng;
+        if self.classes.is_empty() {
+            return (self.size.draw(n, rng), Vec::new());
+        }
+        let p = self.class_probabilities();
+        let laws: Vec<Lognormal> = self.classes.iter().map(|c| self.class_law(c)).collect();
+        let mut cum = Vec::with_capacity(p.len());
+        let mut acc = 0.0;
+        for x in &p {
+            acc += x;
+            cum.push(acc);
+        }
+        let (mut d, mut class) = (Vec::with_capacity(n), Vec::with_capacity(n));
+        for _ in 0..n {
+            let u: f64 = rng.gen();
+            let c = cum.iter().position(|&x| u < x).unwrap_or(p.len() - 1);
+            class.push(c as u8);
+            d.push(laws[c].draw(1, rng)[0]);
+        }
+        (d, class)
     }
 }
 

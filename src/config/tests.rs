@@ -83,3 +83,60 @@ fn tau0_without_gravity_stays_finite() {
         .to_string();
     assert!(e.contains("flow.tau_star") && e.contains("tau0"), "{e}");
 }
+
+#[test]
+fn grain_classes_round_trip_and_bad_values_name_their_key() {
+    let text = r#"
+version = 1
+[[particles.classes]]
+name = "gravel"
+fraction = 0.5
+d50 = 7.1e-3
+sigma_g = 1.2
+[[particles.classes]]
+name = "sand"
+fraction = 0.5
+d50 = 3.55e-3
+density = 2000.0
+"#;
+    let c = Config::from_toml_str(text, "t", &[]).unwrap();
+    assert_eq!(c.particles.classes.len(), 2);
+    assert_eq!(c.particles.classes[1].density, Some(2000.0));
+    assert_eq!(c.particles.class_densities(), vec![2650.0, 2000.0]);
+    assert_eq!(c.particles.min_density(), 2000.0);
+    // the written config reads back to the same value
+    let back = Config::from_toml_str(&c.to_commented_toml(), "back", &[]).unwrap();
+    assert_eq!(back, c);
+    // the largest grain: 7.1 mm exp(-3 ln^2 1.2) exp(2.5 ln 1.2) by number
+    let dmax = 7.1e-3 * (-3.0 * 1.2f64.ln().powi(2)).exp() * 1.2f64.powf(2.5);
+    assert!((c.max_diameter() / dmax - 1.0).abs() < 1e-12);
+    for (set, key) in [
+        ("particles.classes[0].fraction", "fraction = 0.4"),
+        ("particles.classes[1].d50", "d50 = -3.55e-3"),
+        ("particles.classes[1].density", "density = 900.0"),
+        ("particles.classes[0].sigma_g", "sigma_g = 0.5"),
+        ("particles.classes[1].name", "name = \"gravel\""),
+    ] {
+        let bad = match key.split(' ').next().unwrap() {
+            "fraction" => text.replacen("fraction = 0.5", key, 1),
+            "d50" => text.replace("d50 = 3.55e-3", key),
+            "density" => text.replace("density = 2000.0", key),
+            "sigma_g" => text.replace("sigma_g = 1.2", key),
+            _ => text.replace("name = \"sand\"", key),
+        };
+        let e = Config::from_toml_str(&bad, "t", &[])
+            .unwrap_err()
+            .to_string();
+        // fractions that do not sum to 1 are the list's fault
+        let want = if set.ends_with("fraction") {
+            "particles.classes"
+        } else {
+            set
+        };
+        assert!(e.contains(want), "{set}: {e}");
+    }
+    let e = Config::from_toml_str(&text.replace("sigma_g = 1.2", "sigma = 1.2"), "t", &[])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sigma"), "{e}");
+}

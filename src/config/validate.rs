@@ -46,6 +46,12 @@ fn in_range(key: &str, v: f64, lo: f64, hi: f64) -> Result<(), InputError> {
 /// grains in well under a second; smaller values would run for hours.
 pub const MIN_TRUNCATION: f64 = 0.01;
 
+/// Most grain classes a bed may have (a class index is one byte).
+pub const MAX_CLASSES: usize = 255;
+
+/// How far the class fractions may sum from 1.
+pub const FRACTION_TOLERANCE: f64 = 1e-6;
+
 /// A `d50` above this (m) is almost surely given in millimetres.
 const D50_UNIT_HINT: f64 = 0.1;
 
@@ -113,6 +119,7 @@ impl Config {
         }
         nonneg("particles.friction", p.friction)?;
         self.validate_size()?;
+        self.validate_classes()?;
         if !p.bed.is_empty() && !p.initial.is_empty() {
             return Err(InputError::key(
                 "particles.bed",
@@ -171,6 +178,87 @@ impl Config {
             for &x in &s.diameters {
                 pos("particles.size.diameters", x)?;
             }
+        }
+        Ok(())
+    }
+
+    /// `[[particles.classes]]`: names, fractions summing to 1, sizes and
+    /// densities (keys named `particles.classes[k].key`, k from 0).
+    fn validate_classes(&self) -> Result<(), InputError> {
+        let cl = &self.particles.classes;
+        if cl.len() > MAX_CLASSES {
+            return Err(InputError::key(
+                "particles.classes",
+                format!("at most {MAX_CLASSES} classes, got {}", cl.len()),
+            ));
+        }
+        for (k, c) in cl.iter().enumerate() {
+            let key = |f: &str| format!("particles.classes[{k}].{f}");
+            let ok_name = !c.name.is_empty()
+                && c.name
+                    .chars()
+                    .all(|ch| ch.is_ascii_alphanumeric() || ch == '_' || ch == '-');
+            if !ok_name {
+                return Err(InputError::key(
+                    key("name"),
+                    format!(
+                        "`{}` must be a non-empty name of letters, digits, `_` and `-`",
+                        c.name
+                    ),
+                ));
+            }
+            if cl[..k].iter().any(|o| o.name == c.name) {
+                return Err(InputError::key(
+                    key("name"),
+                    format!("`{}` names two classes; names must differ", c.name),
+                ));
+            }
+            if !(c.fraction.is_finite() && c.fraction > 0.0 && c.fraction <= 1.0) {
+                return Err(InputError::key(
+                    key("fraction"),
+                    format!("volume fraction must be in (0, 1], got {}", num(c.fraction)),
+                ));
+            }
+            pos(&key("d50"), c.d50)?;
+            if c.d50 > D50_UNIT_HINT {
+                return Err(InputError::key(
+                    key("d50"),
+                    format!(
+                        "{} m is a boulder: lengths are in metres (for 3.5 mm write 3.5e-3); allowed: 0 < d50 <= {D50_UNIT_HINT} m",
+                        num(c.d50)
+                    ),
+                ));
+            }
+            if !(c.sigma_g.is_finite() && c.sigma_g >= 1.0) {
+                return Err(InputError::key(
+                    key("sigma_g"),
+                    format!("must be >= 1 (1 = uniform), got {}", num(c.sigma_g)),
+                ));
+            }
+            if let Some(rho) = c.density {
+                pos(&key("density"), rho)?;
+                let f = &self.flow;
+                if f.enabled && f.buoyancy && rho <= f.density {
+                    return Err(InputError::key(
+                        key("density"),
+                        format!(
+                            "grains lighter than the fluid would float: need density > flow.density = {}, got {}",
+                            num(f.density),
+                            num(rho)
+                        ),
+                    ));
+                }
+            }
+        }
+        let total: f64 = cl.iter().map(|c| c.fraction).sum();
+        if !cl.is_empty() && (total - 1.0).abs() > FRACTION_TOLERANCE {
+            return Err(InputError::key(
+                "particles.classes",
+                format!(
+                    "the volume fractions must sum to 1 (within {FRACTION_TOLERANCE}), they sum to {}",
+                    num(total)
+                ),
+            ));
         }
         Ok(())
     }
@@ -318,7 +406,7 @@ impl Config {
                 return Err(InputError::key(
                     key,
                     format!(
-                        "box too small for the periodic neighbour search: need >= 3 (d_max + skin) = {:.4} m (d_max = {:.4} m from particles.size), got {} m",
+                        "box too small for the periodic neighbour search: need >= 3 (d_max + skin) = {:.4} m (d_max = {:.4} m from particles.size or particles.classes), got {} m",
                         3.0 * cut,
                         dmax,
                         num(l)
@@ -340,8 +428,17 @@ impl Config {
         Ok(())
     }
 
-    /// Largest diameter the size distribution can produce, m.
+    /// Largest diameter the size distribution (or the classes) can
+    /// produce, m.
     pub fn max_diameter(&self) -> f64 {
+        let p = &self.particles;
+        if !p.classes.is_empty() {
+            return p
+                .classes
+                .iter()
+                .map(|c| p.class_law(c).max_diameter())
+                .fold(0.0, f64::max);
+        }
         let s = &self.particles.size;
         match s.distribution {
             SizeDistribution::List => s.diameters.iter().cloned().fold(0.0, f64::max),
@@ -352,6 +449,15 @@ impl Config {
     /// Mean particle volume of the size distribution (approximate for
     /// truncated lognormals), m^3.
     pub fn mean_particle_volume(&self) -> f64 {
+        let p = &self.particles;
+        if !p.classes.is_empty() {
+            return p
+                .class_probabilities()
+                .iter()
+                .zip(&p.classes)
+                .map(|(w, c)| w * std::f64::consts::PI / 6.0 * p.class_law(c).mean_cube())
+                .sum();
+        }
         let s = &self.particles.size;
         match s.distribution {
             SizeDistribution::List => {

@@ -4,7 +4,7 @@
 //!
 //! | term | enters as | SPEC |
 //! |---|---|---|
-//! | gravity `m g` | the body force | 1 |
+//! | gravity `m g` | the body force (`m = rho_s,i V`, with the grain's class density in a mixture) | 1 |
 //! | buoyancy `-rho_f V g` | lowers the gravitating mass to `m - rho_f V` | 3 |
 //! | added mass `c_m rho_f V` | raises the inertial mass to `m + c_m rho_f V` (translation only) | 3 |
 //! | body acceleration `m a` | added to the body force (`domain.body_acceleration`, off by default) | - |
@@ -58,6 +58,9 @@ pub struct Forcing<F: FluidForcing = LogLawFlow> {
     pub g: DVec3,
     /// Grain density, kg/m^3.
     pub rho_s: f64,
+    /// Grain density of each class of a mixture, kg/m^3, indexed by
+    /// `State::class` (empty: every grain has `rho_s`).
+    pub class_rho: Vec<f64>,
     /// Fluid density, kg/m^3.
     pub rho_f: f64,
 }
@@ -116,6 +119,7 @@ impl Forcing<LogLawFlow> {
             flow: LogLawFlow::from_config(cfg),
             g: DVec3::from_array(cfg.domain.gravity),
             rho_s: cfg.particles.density,
+            class_rho: cfg.particles.class_densities(),
             rho_f: f.density,
         }
     }
@@ -137,6 +141,15 @@ impl<F: FluidForcing> Forcing<F> {
             Term::Turbulence { depth, time_scale } => Some((*depth, *time_scale)),
             _ => None,
         })
+    }
+
+    /// Grain density of particle `i` of `state`, kg/m^3: its class's
+    /// density in a mixture, else `rho_s`.
+    pub fn density_of(&self, state: &State, i: usize) -> f64 {
+        match state.class.get(i) {
+            Some(&c) if !self.class_rho.is_empty() => self.class_rho[c as usize],
+            _ => self.rho_s,
+        }
     }
 
     /// The constant per-particle terms of `state` (call again when the
@@ -177,7 +190,7 @@ impl<F: FluidForcing> Forcing<F> {
         for i in 0..n {
             let r = state.radius[i];
             let v = 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
-            let m = self.rho_s * v;
+            let m = self.density_of(state, i) * v;
             p.mass.push(m);
             let fixed = state.fixed[i];
             p.inv_mt.push(if fixed {

@@ -59,6 +59,9 @@ pub struct State {
     /// Fluctuating fluid velocity seen by each grain, m/s (`flow.turbulence`;
     /// empty when it is off, zero at the start of the flow phase).
     pub fluctuation: Vec<DVec3>,
+    /// Grain class of each particle, an index into `particles.classes`
+    /// (empty when the bed has no classes: one material).
+    pub class: Vec<u8>,
     /// Current phase.
     pub phase: Phase,
     /// Steps done since the start of the current phase.
@@ -215,6 +218,7 @@ impl State {
             flow: FlowState::default(),
             rolling: ContactHistory::default(),
             fluctuation: Vec::new(),
+            class: Vec::new(),
             phase: Phase::Settle,
             phase_step: 0,
             step: 0,

@@ -22,8 +22,9 @@ use std::path::{Path, PathBuf};
 /// First bytes of every checkpoint file.
 pub const MAGIC: &[u8; 9] = b"BEDLOADCK";
 /// Version of the checkpoint format this build reads and writes.
-/// (2: the state with its contact history; 3: the state gained `fluctuation`.)
-pub const FORMAT_VERSION: u32 = 3;
+/// (2: the state with its contact history; 3: the state gained `fluctuation`;
+/// 4: the state gained `class`, the grain class of each particle.)
+pub const FORMAT_VERSION: u32 = 4;
 const HEADER_LEN: usize = 9 + 4 + 8 + 8 + 8;
 
 /// File name of the latest checkpoint in a run directory.

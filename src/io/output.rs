@@ -225,6 +225,10 @@ impl Snapshots {
         )?;
         let fx: Vec<u8> = state.fixed.iter().map(|&f| f as u8).collect();
         npy::write_array(&dir.join("fixed.npy"), Dtype::U8, &[n], &fx)?;
+        if !state.class.is_empty() {
+            // a mixture: the class index of each grain (`particles.classes`)
+            npy::write_array(&dir.join("class.npy"), Dtype::U8, &[n], &state.class)?;
+        }
         let fdt = match precision {
             Precision::F32 => Dtype::F32,
             Precision::F64 => Dtype::F64,

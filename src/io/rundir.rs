@@ -156,10 +156,29 @@ pub struct Manifest {
     /// Where this run's bed came from (`fill` or a file).
     #[serde(default)]
     pub bed_source: String,
+    /// The grain classes of a mixture (`particles.classes`; absent for a
+    /// one-material bed), in the order of the indices of `class.npy`.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub classes: Vec<ClassInfo>,
     /// Set when the run was scaled down from its config (e.g. by
     /// `bedload sweep --scale-run`); the analysis marks every output with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale_note: Option<String>,
+}
+
+/// One grain class of a mixture as the manifest records it (SI units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ClassInfo {
+    /// Class name.
+    pub name: String,
+    /// Volume fraction asked for in the config.
+    pub fraction: f64,
+    /// Median diameter of the class, m.
+    pub d50: f64,
+    /// Geometric standard deviation of the class.
+    pub sigma_g: f64,
+    /// Grain density, kg/m^3.
+    pub density: f64,
 }
 
 /// The keys [`Manifest::read`] requires besides the analysis's: what the
@@ -335,6 +354,9 @@ pub struct RunData {
     pub diameter: Vec<f64>,
     /// Fixed (roughness) particles, N.
     pub fixed: Vec<bool>,
+    /// Grain class of each particle (`snapshots/class.npy`), N; empty for a
+    /// one-material bed.
+    pub class: Vec<u8>,
 }
 
 /// Read an `.npy` as f64 and check its shape (`None` = any length).
@@ -360,9 +382,32 @@ pub fn read_npy_f64(path: &Path, shape_want: &[Option<usize>]) -> Result<(Vec<us
     Ok((shape, data))
 }
 
+/// `class.npy` of a mixture (N class indices, each below `n_classes`, the
+/// number of classes the manifest lists); empty when the file is absent and
+/// the manifest lists no classes.
+fn read_classes(path: &Path, n: usize, n_classes: usize) -> Result<Vec<u8>> {
+    if !path.exists() {
+        if n_classes > 0 {
+            bail!(
+                "missing file {}: the manifest lists {n_classes} grain classes",
+                path.display()
+            );
+        }
+        return Ok(Vec::new());
+    }
+    let (_, c) = read_npy_f64(path, &[Some(n)])?;
+    if let Some(bad) = c.iter().find(|&&v| !(v >= 0.0 && v < n_classes as f64)) {
+        bail!(
+            "{}: class {bad} is not one of the manifest's {n_classes} classes",
+            path.display()
+        );
+    }
+    Ok(c.into_iter().map(|v| v as u8).collect())
+}
+
 impl RunData {
     /// Load a run directory: `manifest.json` and `snapshots/{time, pos,
-    /// image, vel, diameter, fixed}.npy`. Fails naming the missing file or
+    /// image, vel, diameter, fixed}.npy` (and `class.npy` of a mixture). Fails naming the missing file or
     /// manifest key, or the array whose shape does not match.
     pub fn load(dir: &Path) -> Result<RunData> {
         let manifest = Manifest::load(dir)?;
@@ -383,6 +428,7 @@ impl RunData {
         let (_, pos) = read_npy_f64(&s.join("pos.npy"), &[Some(f), Some(n), Some(3)])?;
         let (_, vel) = read_npy_f64(&s.join("vel.npy"), &[Some(f), Some(n), Some(3)])?;
         let (_, image) = read_npy_f64(&s.join("image.npy"), &[Some(f), Some(n), Some(2)])?;
+        let class = read_classes(&s.join("class.npy"), n, manifest.classes.len())?;
         Ok(RunData {
             dir: dir.to_path_buf(),
             manifest,
@@ -393,7 +439,17 @@ impl RunData {
             vel,
             diameter,
             fixed: fixed.into_iter().map(|v| v != 0.0).collect(),
+            class,
         })
+    }
+
+    /// Number of grain classes (0 for a one-material bed).
+    pub fn n_classes(&self) -> usize {
+        if self.class.is_empty() {
+            0
+        } else {
+            self.manifest.classes.len()
+        }
     }
 
     /// Number of frames F.

@@ -233,7 +233,8 @@ impl Writer {
 /// Points are the particle centres (m, wrapped into the box); point data:
 /// `radius` (m), `diameter` (m), `velocity` (m/s), `angular_velocity`
 /// (rad/s, zero if `omega.npy` is absent), `fixed` (0/1), `moving` (0/1:
-/// not fixed and u_x >= u_th, eq. 17 with the options' a_u and tau_c*)
+/// not fixed and u_x >= u_th, eq. 17 with the options' a_u and tau_c*),
+/// in a mixture `class` (the grain class index, `snapshots/class.npy`)
 /// and `id`. Each point is also a vertex cell so that ParaView shows the
 /// points without a filter.
 pub fn export_vtk_opts(run_dir: &Path, out_dir: &Path, opts: &VtkOptions) -> Result<VtkExport> {
@@ -289,7 +290,11 @@ pub fn export_vtk_opts(run_dir: &Path, out_dir: &Path, opts: &VtkOptions) -> Res
         let moving = (0..n)
             .map(|p| u8::from(!run.fixed[p] && run.vel_at(k, p)[0] >= u_th))
             .collect();
-        for (name, v) in [("fixed", fixed.clone()), ("moving", moving)] {
+        let class = (!run.class.is_empty()).then(|| ("class", run.class.clone()));
+        for (name, v) in [("fixed", fixed.clone()), ("moving", moving)]
+            .into_iter()
+            .chain(class)
+        {
             w.array(&Array {
                 name,
                 components: 1,

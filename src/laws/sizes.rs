@@ -41,6 +41,19 @@ impl Lognormal {
         self.median * (self.truncation * self.sigma_g.ln()).exp()
     }
 
+    /// Mean of d^3 by number, m^3: `median^3 exp(9 s^2 / 2) [Phi(a - 3s) -
+    /// Phi(-a - 3s)] / [Phi(a) - Phi(-a)]` with `s = ln sigma_g` and `a` the
+    /// truncation (the moment of a truncated normal ln d); `median^3` when
+    /// the truncation or `s` is zero.
+    pub fn mean_cube(&self) -> f64 {
+        let (m3, s, a) = (self.median.powi(3), self.sigma_g.ln(), self.truncation);
+        if a == 0.0 || s == 0.0 {
+            return m3;
+        }
+        let phi = |x: f64| 0.5 * (1.0 + libm::erf(x / std::f64::consts::SQRT_2));
+        m3 * (4.5 * s * s).exp() * (phi(a - 3.0 * s) - phi(-a - 3.0 * s)) / (phi(a) - phi(-a))
+    }
+
     /// Draw `n` diameters, m.
     pub fn draw(&self, n: usize, rng: &mut Pcg64) -> Vec<f64> {
         let (dm, ls) = (self.median, self.sigma_g.ln());
@@ -140,5 +153,16 @@ mod tests {
         );
         let lim = 6.426e-3 * (2.5 * 1.2f64.ln()).exp();
         assert!(d.iter().all(|&x| x <= lim * (1.0 + 1e-12)));
+        // the sample's mean d^3 against the truncated-normal moment: the
+        // standard error of the mean of 200 000 draws is ~0.13 %
+        let m3 = d.iter().map(|x| x.powi(3)).sum::<f64>() / d.len() as f64;
+        assert!((m3 / law.mean_cube() - 1.0).abs() < 0.005, "{m3}");
+        // untruncated: exp(9 s^2 / 2) m^3
+        let wide = Lognormal {
+            truncation: 40.0,
+            ..law
+        };
+        let s = 1.2f64.ln();
+        assert!((wide.mean_cube() / (median.powi(3) * (4.5 * s * s).exp()) - 1.0).abs() < 1e-12);
     }
 }

@@ -10,11 +10,12 @@ use crate::laws::contact::hertz_contact_time;
 
 /// Hertz contact time, s, of the stiffest contact of a grain of diameter
 /// `d` at `time.max_impact_speed`: the shorter of a pair of such grains and
-/// one such grain on the wall.
+/// one such grain on the wall. The grain has the bed's lightest density
+/// (`particles.density`, or the lightest class of a mixture).
 pub fn contact_time(cfg: &Config, d: f64) -> f64 {
     let mat = material(cfg);
     let r = 0.5 * d;
-    let m = cfg.particles.density * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let m = cfg.particles.min_density() * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let v = cfg.time.max_impact_speed;
     let tc_pair = hertz_contact_time(0.5 * r, 0.5 * m, mat.e_eff_pair(), v);
     let (ew, _) = mat.wall_moduli(cfg.contact.wall == WallKind::Rigid);

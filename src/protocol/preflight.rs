@@ -36,7 +36,7 @@ pub fn check(cfg: &Config) -> Result<Preflight, InputError> {
     let (n, min_d) = if fills {
         // exactly the diameters `setup::fill` draws first, from the seed
         let mut rng = rand_pcg::Pcg64::seed_from_u64(cfg.seed);
-        let d = p.size.draw(p.n, &mut rng);
+        let (d, _) = p.draw(p.n, &mut rng);
         (d.len(), d.iter().cloned().fold(f64::INFINITY, f64::min))
     } else {
         let (st, _) = initial_state(cfg)?;

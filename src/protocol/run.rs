@@ -9,6 +9,7 @@ use crate::error::{InputError, RunError};
 use crate::io::checkpoint;
 use crate::io::lock::{self, RunLock};
 use crate::io::output::{self, Manifest, RunPaths, Status};
+use crate::io::rundir::ClassInfo;
 use crate::laws::sizes;
 use crate::protocol::checks::check_dt;
 pub use crate::protocol::observer::{Observer, Progress, Silent};
@@ -181,6 +182,7 @@ pub fn run(
         command: opts.command.clone(),
         bed_source,
         scale_note: opts.scale_note.clone(),
+        classes: class_info(cfg),
     };
     let guard = RunLock::acquire(dir).map_err(|e| RunError::io(dir.join(lock::LOCK_FILE), e))?;
     manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
@@ -402,6 +404,7 @@ pub fn initial_state(cfg: &Config) -> Result<(State, String), InputError> {
                 ));
             }
         }
+        setup::check_classes(&set, cfg, path)?;
         let mut st = setup::state_from_set(set, cfg.seed);
         if !p.bed.is_empty() || !cfg.settle.enabled {
             st.phase = Phase::Flow;
@@ -410,6 +413,21 @@ pub fn initial_state(cfg: &Config) -> Result<(State, String), InputError> {
     } else {
         Ok((setup::fill(cfg)?, "fill".into()))
     }
+}
+
+/// The grain classes of a mixture as the manifest records them.
+pub fn class_info(cfg: &Config) -> Vec<ClassInfo> {
+    let p = &cfg.particles;
+    p.classes
+        .iter()
+        .map(|c| ClassInfo {
+            name: c.name.clone(),
+            fraction: c.fraction,
+            d50: c.d50,
+            sigma_g: c.sigma_g,
+            density: p.class_density(c),
+        })
+        .collect()
 }
 
 /// Integrator name for messages.

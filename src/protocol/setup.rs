@@ -1,6 +1,6 @@
 //! Initial states: random fill, particle CSV files (scenes and saved beds).
 
-use crate::config::Config;
+use crate::config::{Config, MAX_CLASSES};
 use crate::engine::state::State;
 use crate::error::InputError;
 use glam::DVec3;
@@ -16,14 +16,17 @@ pub struct ParticleSet {
     pub omega: Vec<DVec3>,
     pub diameter: Vec<f64>,
     pub fixed: Vec<bool>,
+    /// Grain class of each particle (the optional `class` column; empty
+    /// when the file has none).
+    pub class: Vec<u8>,
 }
 
-const COLUMNS: [&str; 11] = [
-    "x", "y", "z", "d", "vx", "vy", "vz", "wx", "wy", "wz", "fixed",
+const COLUMNS: [&str; 12] = [
+    "x", "y", "z", "d", "vx", "vy", "vz", "wx", "wy", "wz", "fixed", "class",
 ];
 
-/// Read a particle CSV (`x,y,z,d` required; `vx,vy,vz,wx,wy,wz,fixed`
-/// optional). Errors name the file, line and column.
+/// Read a particle CSV (`x,y,z,d` required; `vx,vy,vz,wx,wy,wz,fixed` and
+/// a mixture's `class` optional). Errors name the file, line and column.
 pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
     let name = path.display().to_string();
     let err = |msg: String| InputError::ParticleFile {
@@ -39,7 +42,7 @@ pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
         .next()
         .ok_or_else(|| err("empty file (need a header line x,y,z,d,...)".into()))?;
     let cols: Vec<String> = header.split(',').map(|s| s.trim().to_lowercase()).collect();
-    let mut idx = [usize::MAX; 11];
+    let mut idx = [usize::MAX; 12];
     for (c, name_c) in cols.iter().enumerate() {
         match COLUMNS.iter().position(|k| k == name_c) {
             Some(k) => idx[k] = c,
@@ -70,8 +73,8 @@ pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
                 cols.len()
             )));
         }
-        let mut v = [0.0f64; 11];
-        for k in 0..11 {
+        let mut v = [0.0f64; 12];
+        for k in 0..12 {
             if idx[k] == usize::MAX {
                 continue;
             }
@@ -111,6 +114,17 @@ pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
         set.vel.push(DVec3::new(v[4], v[5], v[6]));
         set.omega.push(DVec3::new(v[7], v[8], v[9]));
         set.fixed.push(v[10] == 1.0);
+        if idx[11] != usize::MAX {
+            if !(v[11] >= 0.0 && v[11] < MAX_CLASSES as f64 && v[11].fract() == 0.0) {
+                return Err(err(format!(
+                    "line {}: class must be an integer in [0, {}), got {}",
+                    ln + 1,
+                    MAX_CLASSES,
+                    v[11]
+                )));
+            }
+            set.class.push(v[11] as u8);
+        }
     }
     if set.pos.is_empty() {
         return Err(err("no particles in file".into()));
@@ -118,11 +132,14 @@ pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
     Ok(set)
 }
 
-/// Write a particle CSV with full (round-trip) precision.
+/// Write a particle CSV with full (round-trip) precision; a mixture's
+/// state gains the `class` column.
 pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io::Result<()> {
     use std::fmt::Write as _;
     let mut s = String::with_capacity(st.len() * 200);
-    s.push_str(&COLUMNS.join(","));
+    let classes = !st.class.is_empty();
+    let ncol = if classes { 12 } else { 11 };
+    s.push_str(&COLUMNS[..ncol].join(","));
     s.push('\n');
     for i in 0..st.len() {
         let p = st.pos[i];
@@ -141,6 +158,10 @@ pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io:
             w.z,
             st.fixed[i] as u8
         );
+        if classes {
+            s.pop();
+            let _ = writeln!(s, ",{}", st.class[i]);
+        }
     }
     crate::io::output::atomic_write(path, s.as_bytes())
 }
@@ -271,17 +292,48 @@ pub fn check_particles(set: &ParticleSet, cfg: &Config, what: &str) -> Result<()
     Ok(())
 }
 
+/// A particle set's classes against the config's: a mixture's file needs
+/// a `class` column whose indices name classes of `particles.classes`; a
+/// one-material config refuses a file with classes.
+pub fn check_classes(set: &ParticleSet, cfg: &Config, what: &str) -> Result<(), InputError> {
+    let n = cfg.particles.classes.len();
+    match (n, set.class.is_empty()) {
+        (0, false) => Err(InputError::key(
+            "particles.classes",
+            format!("{what} has a `class` column but the config lists no grain classes: give the bed's [[particles.classes]]"),
+        )),
+        (1.., true) => Err(InputError::key(
+            "particles.classes",
+            format!("the config lists {n} grain classes but {what} has no `class` column"),
+        )),
+        _ => match set.class.iter().position(|&c| c as usize >= n) {
+            Some(i) => Err(InputError::key(
+                "particles.classes",
+                format!(
+                    "{what}: particle {i} (line {}) has class {} but the config lists only {n} classes (0 to {})",
+                    i + 2,
+                    set.class[i],
+                    n.saturating_sub(1)
+                ),
+            )),
+            None => Ok(()),
+        },
+    }
+}
+
 /// The state for a particle set.
 pub fn state_from_set(set: ParticleSet, seed: u64) -> State {
     let radius = set.diameter.iter().map(|d| 0.5 * d).collect();
-    State::new(
+    let mut st = State::new(
         set.pos,
         set.vel,
         set.omega,
         radius,
         set.fixed,
         Pcg64::seed_from_u64(seed),
-    )
+    );
+    st.class = set.class;
+    st
 }
 
 /// Random sequential fill of N non-overlapping spheres above the wall,
@@ -290,11 +342,14 @@ pub fn state_from_set(set: ParticleSet, seed: u64) -> State {
 pub fn fill(cfg: &Config) -> Result<State, InputError> {
     let mut rng = Pcg64::seed_from_u64(cfg.seed);
     let n = cfg.particles.n;
-    let mut d = cfg.particles.size.draw(n, &mut rng);
+    let (mut d, mut class) = cfg.particles.draw(n, &mut rng);
     // place large grains first (better packing), keep the order canonical
     let mut order: Vec<usize> = (0..n).collect();
     order.sort_by(|&a, &b| d[b].total_cmp(&d[a]).then(a.cmp(&b)));
     d = order.iter().map(|&k| d[k]).collect();
+    if !class.is_empty() {
+        class = order.iter().map(|&k| class[k]).collect();
+    }
     let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
     let vol: f64 = d
         .iter()
@@ -336,12 +391,14 @@ pub fn fill(cfg: &Config) -> Result<State, InputError> {
     }
     let radius: Vec<f64> = d.iter().map(|x| 0.5 * x).collect();
     let n = pos.len();
-    Ok(State::new(
+    let mut st = State::new(
         pos,
         vec![DVec3::ZERO; n],
         vec![DVec3::ZERO; n],
         radius,
         vec![false; n],
         rng,
-    ))
+    );
+    st.class = class;
+    Ok(st)
 }
