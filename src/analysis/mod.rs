@@ -11,6 +11,8 @@
 //!   [`summary`] ([`AnalysisParams`], [`Summary`]); output (CSVs and Figs.
 //!   3a, 5, 6, 8) in the private `report`.
 //! - [`aggregate`](mod@aggregate): across runs (Tables 3, 4; Figs. 4a, 4b, 7, 9).
+//! - [`classes`]: per-class statistics of a grain mixture (q*_i, surface
+//!   fractions, p_e,i; beyond the paper).
 //! - [`paper`]: the paper's runs, results and the published relations.
 //! - [`tracers`]: tracers marked and followed in a run; [`exner_check`]:
 //!   the probabilistic Exner tracer model ([`crate::exner`]) fed by a run's
@@ -23,6 +25,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod aggregate;
+pub mod classes;
 pub mod entrainment;
 pub mod exner_check;
 pub mod paper;

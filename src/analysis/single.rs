@@ -8,6 +8,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 
+use super::classes::{class_stats, write_class_outputs, ClassInput};
 use super::entrainment::{entrainment_stats, ScanReading};
 use super::report::{self, ReportInput};
 use super::surface::bed_stats;
@@ -167,6 +168,18 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         params.bins,
         &mut warnings,
     );
+    let classes = class_stats(
+        run,
+        &ClassInput {
+            frames: frames.clone(),
+            u_th,
+            column_size_d50: params.column_size_d50,
+            stationary: params.stationary,
+            bins: params.bins,
+            scan: &scan,
+        },
+        &mut warnings,
+    );
     let fig_frame = match params.frame_time {
         Some(t) => (0..run.frames())
             .min_by(|&a, &b| (run.time[a] - t).abs().total_cmp(&(run.time[b] - t).abs()))
@@ -216,6 +229,7 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         transport,
         bed: bed_summary,
         entrainment: entr,
+        classes: None,
         warnings,
         files: Vec::new(),
     };
@@ -227,7 +241,16 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
         fig_frame,
         figures: params.figures,
     };
-    let files = report::write_outputs(out, run, &summary, &input)?;
+    let mut files = report::write_outputs(out, run, &summary, &input)?;
+    if let Some(c) = &classes {
+        files.extend(write_class_outputs(
+            out,
+            c,
+            d50,
+            summary.scale_note.as_deref(),
+        )?);
+    }
+    summary.classes = classes;
     summary.files = files
         .iter()
         .map(|p| p.strip_prefix(&run.dir).unwrap_or(p).display().to_string())

@@ -331,6 +331,10 @@ pub struct Summary {
     pub bed: BedSummary,
     /// Entrainment.
     pub entrainment: EntrainmentSummary,
+    /// Per-class statistics of a grain mixture (absent for a one-material
+    /// bed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub classes: Option<super::classes::ClassesSummary>,
     /// Anything doubtful met on the way.
     pub warnings: Vec<String>,
     /// Files written (relative to the run directory).
@@ -409,6 +413,20 @@ impl Summary {
             o(e.z_e_over_s_eta, 2),
             e.better_fit.as_deref().unwrap_or("n/a")
         );
+        if let Some(c) = &self.classes {
+            for k in &c.classes {
+                let _ = writeln!(
+                    s,
+                    "  class {:<10} d50 = {:.2} mm: q*_i = {:.4}, surface fraction F_i = {:.3}, {} events, z~_e,i/d50 = {}",
+                    k.name,
+                    k.d50 * 1e3,
+                    k.q_star_mean,
+                    k.surface_fraction,
+                    k.events,
+                    o(k.z_e_mean_d50, 3)
+                );
+            }
+        }
         if let Some(row) = super::paper::table3_row(label_of(&self.run_dir)) {
             let _ = writeln!(
                 s,

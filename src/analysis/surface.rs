@@ -24,6 +24,9 @@ pub struct BedSurface {
     /// z_top samples (m): for each frame and column with at least one
     /// stationary particle, the top z + r of the highest one.
     pub z_top: Vec<f64>,
+    /// The particle whose top each `z_top` sample is (the surface grain of
+    /// that column and frame), aligned with `z_top`.
+    pub top: Vec<usize>,
     /// Column-frames with no stationary particle.
     pub empty: usize,
 }
@@ -62,8 +65,10 @@ pub fn bed_surface_read(
     let (nx, ny) = column_grid(m.lx, m.ly, m.d50_nominal, column_size_d50);
     let (dx, dy) = (m.lx / nx as f64, m.ly / ny as f64);
     let mut z_top = Vec::with_capacity(frames.len() * nx * ny);
+    let mut top_p = Vec::with_capacity(frames.len() * nx * ny);
     let mut empty = 0;
     let mut top = vec![f64::NEG_INFINITY; nx * ny];
+    let mut who = vec![0usize; nx * ny];
     for k in frames {
         top.fill(f64::NEG_INFINITY);
         for p in 0..run.n {
@@ -80,11 +85,13 @@ pub fn bed_surface_read(
             let c = &mut top[iy * nx + ix];
             if zt > *c {
                 *c = zt;
+                who[iy * nx + ix] = p;
             }
         }
-        for &t in &top {
+        for (&t, &p) in top.iter().zip(&who) {
             if t.is_finite() {
                 z_top.push(t);
+                top_p.push(p);
             } else {
                 empty += 1;
             }
@@ -96,6 +103,7 @@ pub fn bed_surface_read(
         dx,
         dy,
         z_top,
+        top: top_p,
         empty,
     }
 }
