@@ -9,29 +9,6 @@ use bedload::laws::fluid::shielding_factor;
 use common::*;
 use glam::DVec3;
 
-/// Terminal velocity w solving (rho_s - rho_f) V g = 1/2 rho_f c_d(Re) A w^2.
-fn terminal_velocity(d: f64) -> f64 {
-    let (rho_s, rho_f, nu, g) = (2650.0, 1000.0, 1e-6, 9.81);
-    let v = std::f64::consts::PI / 6.0 * d.powi(3);
-    let a = std::f64::consts::PI / 4.0 * d * d;
-    let weight = (rho_s - rho_f) * v * g;
-    let drag = |w: f64| {
-        let re = w * d / nu;
-        let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
-        0.5 * rho_f * cd * a * w * w
-    };
-    let (mut lo, mut hi) = (1e-6, 10.0);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if drag(mid) > weight {
-            hi = mid
-        } else {
-            lo = mid
-        }
-    }
-    0.5 * (lo + hi)
-}
-
 #[test]
 fn sphere_settles_at_the_drag_law_terminal_velocity() {
     for (d, integ) in [(D, IntegratorKind::Rk4), (3e-3, IntegratorKind::Verlet)] {
@@ -45,7 +22,7 @@ fn sphere_settles_at_the_drag_law_terminal_velocity() {
         for _ in 0..100_000 {
             s.step(&mut st); // 2 s
         }
-        let w = terminal_velocity(d);
+        let w = terminal_velocity(d, 2650.0);
         // about 0.57 m/s for 7.1 mm gravel, 0.34 m/s for 3 mm
         let (lo, hi) = if d > 5e-3 { (0.55, 0.59) } else { (0.33, 0.36) };
         assert!(w > lo && w < hi, "{w}");

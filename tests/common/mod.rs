@@ -46,6 +46,31 @@ pub fn state(pos: &[DVec3], vel: &[DVec3], d: &[f64]) -> State {
     )
 }
 
+/// Terminal velocity w (m/s) of a sphere of diameter `d` (m) and density
+/// `rho_s` (kg/m^3) in still water, solving (rho_s - rho_f) V g = 1/2 rho_f
+/// c_d(Re) A w^2 with the Drake-Calantoni c_d (bisection).
+pub fn terminal_velocity(d: f64, rho_s: f64) -> f64 {
+    let (rho_f, nu, g) = (1000.0, 1e-6, 9.81);
+    let v = std::f64::consts::PI / 6.0 * d.powi(3);
+    let a = std::f64::consts::PI / 4.0 * d * d;
+    let weight = (rho_s - rho_f) * v * g;
+    let drag = |w: f64| {
+        let re = w * d / nu;
+        let cd = 24.0 / re + 4.0 / re.sqrt() + 0.4;
+        0.5 * rho_f * cd * a * w * w
+    };
+    let (mut lo, mut hi) = (1e-6, 10.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if drag(mid) > weight {
+            hi = mid
+        } else {
+            lo = mid
+        }
+    }
+    0.5 * (lo + hi)
+}
+
 /// Sphere mass for the standard density, kg.
 pub fn mass(d: f64) -> f64 {
     2650.0 * std::f64::consts::PI / 6.0 * d * d * d
