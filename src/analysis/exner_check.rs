@@ -445,7 +445,7 @@ pub fn exner_check(run: &RunData, summary: &Summary, o: &CheckOptions) -> Result
     // the rate that fits best
     let (mut best, mut best_rms) = (1.0, error.rms_profile);
     for i in -12..=16 {
-        let f = 2f64.powf(i as f64 / 4.0);
+        let f = libm::pow(2f64, i as f64 / 4.0);
         let cv = Closures {
             entrainment_rate: c.entrainment_rate * f,
             ..c.clone()

@@ -555,8 +555,8 @@ fn circle_polygon(cx: i32, cy: i32, r: i32) -> Vec<(f64, f64)> {
         .map(|i| {
             let a = std::f64::consts::TAU * i as f64 / 64.0;
             (
-                cx as f64 + r as f64 * a.cos(),
-                cy as f64 + r as f64 * a.sin(),
+                cx as f64 + r as f64 * libm::cos(a),
+                cy as f64 + r as f64 * libm::sin(a),
             )
         })
         .collect()

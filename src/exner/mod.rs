@@ -72,7 +72,7 @@ fn std_normal_cdf(u: f64) -> f64 {
 }
 
 fn std_normal_pdf(u: f64) -> f64 {
-    (-0.5 * u * u).exp() / (2.0 * std::f64::consts::PI).sqrt()
+    libm::exp(-0.5 * u * u) / (2.0 * std::f64::consts::PI).sqrt()
 }
 
 impl Density {
@@ -131,7 +131,7 @@ impl Density {
         match self {
             Density::Gaussian { mean, std } => std_normal_pdf((x - mean) / std) / std,
             Density::Laplace { offset, scale } => {
-                (-(x - offset).abs() / scale).exp() / (2.0 * scale)
+                libm::exp(-(x - offset).abs() / scale) / (2.0 * scale)
             }
             Density::Tabulated { z, p } => {
                 if x < z[0] || x > z[z.len() - 1] {
@@ -151,9 +151,9 @@ impl Density {
             Density::Laplace { offset, scale } => {
                 let u = (x - offset) / scale;
                 if u < 0.0 {
-                    0.5 * u.exp()
+                    0.5 * libm::exp(u)
                 } else {
-                    1.0 - 0.5 * (-u).exp()
+                    1.0 - 0.5 * libm::exp(-u)
                 }
             }
             Density::Tabulated { .. } => self.table_integrals(x).0,
@@ -172,9 +172,9 @@ impl Density {
             Density::Laplace { offset, scale } => {
                 let d = x - offset;
                 if d < 0.0 {
-                    0.5 * scale * (d / scale).exp()
+                    0.5 * scale * libm::exp(d / scale)
                 } else {
-                    d + 0.5 * scale * (-d / scale).exp()
+                    d + 0.5 * scale * libm::exp(-d / scale)
                 }
             }
             Density::Tabulated { .. } => self.table_integrals(x).1,

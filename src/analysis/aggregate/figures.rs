@@ -114,7 +114,7 @@ fn fig4a(f: &FigInput) -> Result<Vec<PathBuf>> {
         "q*^(2/3) (-)",
     );
     p.set_note(tag);
-    let q23 = |r: &AggregateRow| (r.q_star >= 0.0).then(|| r.q_star.powf(2.0 / 3.0));
+    let q23 = |r: &AggregateRow| (r.q_star >= 0.0).then(|| libm::pow(r.q_star, 2.0 / 3.0));
     push_runs(&mut p, f.rows, &q23);
     if let Some(f) = lin {
         p.series.push(Series::new(
@@ -124,7 +124,7 @@ fn fig4a(f: &FigInput) -> Result<Vec<PathBuf>> {
             ),
             colors::BLACK,
             Kind::Line(curve(f.tau_c.min(tmin), tmax, 50, |t| {
-                f.a_q.powf(2.0 / 3.0) * (t - f.tau_c)
+                libm::pow(f.a_q, 2.0 / 3.0) * (t - f.tau_c)
             })),
         ));
     }
@@ -133,7 +133,7 @@ fn fig4a(f: &FigInput) -> Result<Vec<PathBuf>> {
         format!("paper: a_q = {}, tau_c* = {}", pt.a_q, pt.tau_c),
         colors::GREEN,
         Kind::Dashed(curve(pt.tau_c, tmax, 50, |t| {
-            pt.a_q.powf(2.0 / 3.0) * (t - pt.tau_c)
+            libm::pow(pt.a_q, 2.0 / 3.0) * (t - pt.tau_c)
         })),
     ));
     p.series.push(Series::new(
@@ -300,7 +300,7 @@ fn fig9(f: &FigInput) -> Result<Vec<PathBuf>> {
         p.series.push(Series::new(
             "2 x eq. 18 fit",
             colors::BLACK,
-            Kind::Line(curve(1e-3, xmax, 200, |x| 2.0 * f.a * x.powf(f.b))),
+            Kind::Line(curve(1e-3, xmax, 200, |x| 2.0 * f.a * libm::pow(x, f.b))),
         ));
     }
     let paper_pts: Vec<(f64, f64)> = paper::TABLE3

@@ -149,7 +149,7 @@ fn binned_shape(centres: &[f64], counts: &[usize]) -> Option<(f64, f64)> {
             / n
     };
     let m2 = mom(2);
-    (m2 > 0.0).then(|| (mom(3) / m2.powf(1.5), mom(4) / (m2 * m2) - 3.0))
+    (m2 > 0.0).then(|| (mom(3) / libm::pow(m2, 1.5), mom(4) / (m2 * m2) - 3.0))
 }
 
 /// A Table 4 line: quantity, fit, ours, interval, paper, Wong et al.

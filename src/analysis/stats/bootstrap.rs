@@ -158,7 +158,7 @@ pub fn percentile_interval(estimate: f64, replicates: &[f64]) -> Option<Interval
 pub fn standard_normal<R: Rng>(rng: &mut R) -> f64 {
     let u1: f64 = 1.0 - rng.gen::<f64>();
     let u2: f64 = rng.gen::<f64>();
-    (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+    (-2.0 * libm::log(u1)).sqrt() * libm::cos(2.0 * std::f64::consts::PI * u2)
 }
 
 /// Parametric bootstrap of a fit: `resamples` times, draw every data value

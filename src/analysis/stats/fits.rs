@@ -214,7 +214,7 @@ pub struct TransportFit {
 
 /// Eq. 15 model: a_q max(tau - tau_c, 0)^1.5.
 pub fn eq15(tau: f64, a_q: f64, tau_c: f64) -> f64 {
-    a_q * (tau - tau_c).max(0.0).powf(1.5)
+    a_q * libm::pow((tau - tau_c).max(0.0), 1.5)
 }
 
 /// Linearised least-squares fit of eq. 15, as in the paper: a straight line
@@ -234,7 +234,7 @@ pub fn fit_eq15_linearised(tau: &[f64], q_star: &[f64]) -> Result<TransportFit, 
             "eq. 15 linearised fit: q* = {q} is negative or not finite"
         )));
     }
-    let y: Vec<f64> = q_star.iter().map(|q| q.powf(2.0 / 3.0)).collect();
+    let y: Vec<f64> = q_star.iter().map(|q| libm::pow(*q, 2.0 / 3.0)).collect();
     let lf = linear_fit(tau, &y)?;
     let m = lf.slope;
     let b = lf.intercept;
@@ -243,7 +243,7 @@ pub fn fit_eq15_linearised(tau: &[f64], q_star: &[f64]) -> Result<TransportFit, 
             "eq. 15 linearised fit: slope {m} is not positive"
         )));
     }
-    let a_q = m.powf(1.5);
+    let a_q = libm::pow(m, 1.5);
     let tau_c = -b / m;
     let se_a_q = lf.se_slope.map(|s| 1.5 * m.sqrt() * s);
     let se_tau_c = match (lf.se_slope, lf.se_intercept, lf.cov_slope_intercept) {
@@ -323,7 +323,7 @@ pub struct PowerLawFit {
 /// Eq. 18 model: a (tau - tau_c)^b (NaN for tau <= tau_c).
 pub fn eq18(tau: f64, a: f64, b: f64, tau_c: f64) -> f64 {
     if tau > tau_c {
-        a * (tau - tau_c).powf(b)
+        a * libm::pow(tau - tau_c, b)
     } else {
         f64::NAN
     }
@@ -344,12 +344,12 @@ pub fn fit_eq18(tau: &[f64], s_hat: &[f64], tau_c: f64) -> Result<PowerLawFit, S
     let mut ly = Vec::new();
     for (&t, &s) in tau.iter().zip(s_hat) {
         if t > tau_c && s > 0.0 && s.is_finite() {
-            lx.push((t - tau_c).ln());
-            ly.push(s.ln());
+            lx.push(libm::log(t - tau_c));
+            ly.push(libm::log(s));
         }
     }
     let lf = linear_fit(&lx, &ly)?;
-    let a = lf.intercept.exp();
+    let a = libm::exp(lf.intercept);
     Ok(PowerLawFit {
         a,
         b: lf.slope,
@@ -375,6 +375,6 @@ pub fn particle_reynolds(d50: f64, s: f64, g: f64, nu: f64) -> f64 {
 /// Brownlie's (1983) reference Shields number
 /// tau_c* = 0.22 Re_p^-0.6 + 0.06 10^(-7.7 Re_p^-0.6) (dimensionless).
 pub fn brownlie_tau_c(re_p: f64) -> f64 {
-    let r = re_p.powf(-0.6);
-    0.22 * r + 0.06 * 10f64.powf(-7.7 * r)
+    let r = libm::pow(re_p, -0.6);
+    0.22 * r + 0.06 * libm::pow(10f64, -7.7 * r)
 }

@@ -225,14 +225,14 @@ impl Histogram {
 /// Unit: inverse of the unit of `x`.
 pub fn gaussian_pdf(x: f64, mu: f64, s: f64) -> f64 {
     let z = (x - mu) / s;
-    (-0.5 * z * z).exp() / ((2.0 * std::f64::consts::PI).sqrt() * s)
+    libm::exp(-0.5 * z * z) / ((2.0 * std::f64::consts::PI).sqrt() * s)
 }
 
 /// Laplace (two-sided exponential) density of eqs. 5b and 20a:
 /// p(x | x_e, s) = exp(-|x - x_e| / s) / (2 s).
 /// Unit: inverse of the unit of `x`.
 pub fn laplace_pdf(x: f64, x_e: f64, s: f64) -> f64 {
-    (-(x - x_e).abs() / s).exp() / (2.0 * s)
+    libm::exp(-(x - x_e).abs() / s) / (2.0 * s)
 }
 
 // ---------------------------------------------------------------------------
