@@ -55,8 +55,9 @@ impl KernelPath {
 
     /// The paths chosen by default, in order of preference: those measured
     /// faster than the scalar kernel on the bench bed (docs/performance.md,
-    /// CPU time per step, 1 thread: AVX-512 0.86-0.88x the scalar kernel's,
-    /// AVX2 0.92-0.98x, 2 lanes 1.3x, so the 2-lane path is never chosen).
+    /// CPU time per step, 1 thread, medians of 5: AVX-512 0.88-0.92x the
+    /// scalar kernel's, AVX2 0.93-1.02x (faster with the fluid on, even
+    /// without), 2 lanes 1.3x, so the 2-lane path is never chosen).
     const PREFERRED: [KernelPath; 3] = [KernelPath::Avx512, KernelPath::Avx2, KernelPath::Scalar];
 
     /// Whether this CPU can run the path.
