@@ -99,6 +99,19 @@ pub fn report(a: ReportArgs) -> Result<()> {
     let mut run_out = Vec::new();
     for l in &labels {
         let dir = a.sweep_dir.join(l);
+        // an unfinished run (still running, interrupted or failed) would
+        // enter the tables and fits with a shorter window than it names
+        match bedload::io::rundir::Manifest::read(&dir).map(|m| m.status) {
+            Ok(bedload::io::rundir::Status::Finished) => {}
+            Ok(st) => {
+                eprintln!("warning: run {l} left out: it is {st}, not finished");
+                continue;
+            }
+            Err(e) => {
+                eprintln!("warning: run {l} left out: its manifest: {e}");
+                continue;
+            }
+        }
         let (s, rdir) = if a.analyze {
             super::commands::check_run_dir(&dir)?;
             let rdir = out.join(format!("run-{l}"));
