@@ -151,20 +151,17 @@ unsafe fn run_avx512(
 ) -> (usize, f64) {
     let mut hits = [0u16; MAX_CHUNK];
     let nh = pass1_avx512(p, &mut c, mode, &mut hits);
-    if matches!(mode, SpringMode::Verlet(_)) {
-        verlet_touching_avx512(law, p, c, mode, &hits[..nh])
-    } else {
-        run_lanes_touching::<8>(law, p, c, mode, &hits[..nh])
-    }
+    touching_avx512(law, p, c, mode, &hits[..nh])
 }
 
-/// Pass 2 with AVX-512 for velocity Verlet: the touching pairs eight at a
-/// time, their inputs fetched with gather instructions and their outputs
-/// (spring, force, lever) written with scatter instructions; the contact
-/// itself is [`Batch::compute`], as on every path.
+/// Pass 2 with AVX-512: the touching pairs eight at a time, their inputs
+/// fetched with gather instructions and their outputs (spring, force,
+/// lever, RK4 history) written with scatter instructions; the contact
+/// itself is [`Batch::compute`], as on every path, and the RK4 history
+/// follows [`Rk4Hist::record`].
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn verlet_touching_avx512(
+unsafe fn touching_avx512(
     law: HmParams,
     p: &Kinematics,
     c: Chunk,
@@ -176,8 +173,14 @@ unsafe fn verlet_touching_avx512(
     const SHIFT: usize = std::mem::offset_of!(Pair, shift);
     const COEFFS: usize = std::mem::offset_of!(Pair, coeffs);
     const OUT: usize = std::mem::size_of::<PairOut>() / 8;
+    const HIST: usize = std::mem::size_of::<Rk4Hist>() / 8;
+    const PREV: usize = std::mem::offset_of!(Rk4Hist, vt_prev) / 8;
+    const ACC: usize = std::mem::offset_of!(Rk4Hist, vt_acc) / 8;
     // the field offsets the gathers rely on
-    const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && OUT == 6);
+    const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && OUT == 6 && HIST == 6);
+    let rk = !matches!(mode, SpringMode::Verlet(_));
+    let stores_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
+    assert!(!rk || c.hist.len() == c.pairs.len());
     let np = p.pos.len();
     assert!(p.vel.len() == np && p.omega.len() == np && p.radius.len() == np);
     assert!(np < (i32::MAX / 3) as usize && c.springs.len() == c.pairs.len());
@@ -193,6 +196,7 @@ unsafe fn verlet_touching_avx512(
     let rec = c.pairs.as_ptr() as *const u8;
     let springs = c.springs.as_mut_ptr() as *mut f64;
     let out = c.out.as_mut_ptr() as *mut f64;
+    let hist = c.hist.as_mut_ptr() as *mut f64;
     let mut start = 0;
     while start < nh {
         let m = (nh - start).min(8);
@@ -221,6 +225,7 @@ unsafe fn verlet_touching_avx512(
         );
         let krec = _mm256_mullo_epi32(k, _mm256_set1_epi32(STRIDE as i32));
         let kout = _mm256_mullo_epi32(k, _mm256_set1_epi32(OUT as i32));
+        let khist = _mm256_mullo_epi32(k, _mm256_set1_epi32(HIST as i32));
         let field = |off: usize| _mm512_i32gather_pd::<1>(krec, rec.add(off) as *const f64);
         for q in 0..3 {
             let xi = _mm512_i32gather_pd::<8>(vi3, pos.add(q));
@@ -243,6 +248,10 @@ unsafe fn verlet_touching_avx512(
             );
             let sq = _mm512_i32gather_pd::<8>(k3, springs.add(q) as *const f64);
             _mm512_storeu_pd(b.spring[q].as_mut_ptr(), sq);
+            if rk {
+                let pq = _mm512_i32gather_pd::<8>(khist, hist.add(PREV + q) as *const f64);
+                _mm512_storeu_pd(b.prev[q].as_mut_ptr(), pq);
+            }
         }
         _mm512_storeu_pd(
             b.ri.as_mut_ptr(),
@@ -271,8 +280,24 @@ unsafe fn verlet_touching_avx512(
         );
         b.compute(law, mode);
         for q in 0..3 {
-            let s_out = _mm512_loadu_pd(b.s_out[q].as_ptr());
-            _mm512_i32scatter_pd::<8>(springs.add(q), k3, s_out);
+            if stores_spring {
+                let s_out = _mm512_loadu_pd(b.s_out[q].as_ptr());
+                _mm512_i32scatter_pd::<8>(springs.add(q), k3, s_out);
+            }
+            if rk {
+                // Rk4Hist::record: the previous stage's v_t, and the
+                // weighted sum (started at stage 1, then acc + w v_t)
+                let vt = _mm512_loadu_pd(b.vt[q].as_ptr());
+                _mm512_i32scatter_pd::<8>(hist.add(PREV + q), khist, vt);
+                let acc = match mode {
+                    SpringMode::Rk4Stage(_, w) => {
+                        let old = _mm512_i32gather_pd::<8>(khist, hist.add(ACC + q) as *const f64);
+                        _mm512_add_pd(old, _mm512_mul_pd(_mm512_set1_pd(w), vt))
+                    }
+                    _ => vt,
+                };
+                _mm512_i32scatter_pd::<8>(hist.add(ACC + q), khist, acc);
+            }
             let f = _mm512_loadu_pd(b.force[q].as_ptr());
             _mm512_i32scatter_pd::<8>(out.add(q), kout, f);
             let lever = _mm512_loadu_pd(b.lever[q].as_ptr());
