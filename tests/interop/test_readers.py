@@ -43,10 +43,14 @@ def documented_snapshots():
     """The snapshot table of docs/output.md: file -> (dtypes, shape text)."""
     text = (ROOT / "docs/output.md").read_text()
     sec = text.split("## Snapshots")[1].split("\n## ")[0]
-    rows = re.findall(r"^\| `(\w+\.npy)` \| ([^|]+) \| \(([^)]*)\) \|", sec, re.M)
-    assert len(rows) == 7, rows
+    rows = re.findall(r"^\| `(\w+\.npy)` \| ([^|]+) \| \(([^)]*)\) \|([^\n]*)", sec, re.M)
+    assert len(rows) == 8, rows
     out = {}
-    for name, dtype, shape in rows:
+    for name, dtype, shape, note in rows:
+        # class.npy: only for a bed with grain classes (none in these runs)
+        if "only for a bed with grain classes" in note:
+            assert name == "class.npy", name
+            continue
         dtypes = {d for d in ("f4", "f8", "i4", "u1") if d in dtype}
         out[name] = (dtypes, shape)
     return out
@@ -54,6 +58,8 @@ def documented_snapshots():
 
 def test_numpy_loads_every_snapshot_with_the_documented_shapes(run_dir):
     m = manifest(run_dir)
+    # a one-material run writes every documented snapshot but class.npy
+    assert not (run_dir / "snapshots/class.npy").exists()
     n = m["n_particles"]
     f = len(np.load(run_dir / "snapshots/time.npy"))
     assert f == m["frames"] == len(series(run_dir)) == 7
