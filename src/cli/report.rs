@@ -101,14 +101,18 @@ pub fn report(a: ReportArgs) -> Result<()> {
         let dir = a.sweep_dir.join(l);
         // an unfinished run (still running, interrupted or failed) would
         // enter the tables and fits with a shorter window than it names
-        match bedload::io::rundir::Manifest::read(&dir).map(|m| m.status) {
-            Ok(bedload::io::rundir::Status::Finished) => {}
-            Ok(st) => {
+        match bedload::io::rundir::run_status(&dir) {
+            Ok(Some(bedload::io::rundir::Status::Finished)) => {}
+            Ok(Some(st)) => {
                 eprintln!("warning: run {l} left out: it is {st}, not finished");
                 continue;
             }
+            Ok(None) => {
+                eprintln!("warning: run {l} left out: its manifest records no status");
+                continue;
+            }
             Err(e) => {
-                eprintln!("warning: run {l} left out: its manifest: {e}");
+                eprintln!("warning: run {l} left out: {e:#}");
                 continue;
             }
         }

@@ -262,22 +262,15 @@ unsafe fn touching_avx512(
             _mm512_i32gather_pd::<8>(vj, p.radius.as_ptr()),
         );
         use crate::laws::contact::PairCoeffs as Pc;
-        _mm512_storeu_pd(
-            b.kn.as_mut_ptr(),
-            field(COEFFS + std::mem::offset_of!(Pc, kn)),
-        );
-        _mm512_storeu_pd(
-            b.kt.as_mut_ptr(),
-            field(COEFFS + std::mem::offset_of!(Pc, kt)),
-        );
-        _mm512_storeu_pd(
-            b.en.as_mut_ptr(),
-            field(COEFFS + std::mem::offset_of!(Pc, en)),
-        );
-        _mm512_storeu_pd(
-            b.et.as_mut_ptr(),
-            field(COEFFS + std::mem::offset_of!(Pc, et)),
-        );
+        use std::mem::offset_of;
+        for (lanes, off) in [
+            (&mut b.kn, offset_of!(Pc, kn)),
+            (&mut b.kt, offset_of!(Pc, kt)),
+            (&mut b.en, offset_of!(Pc, en)),
+            (&mut b.et, offset_of!(Pc, et)),
+        ] {
+            _mm512_storeu_pd(lanes.as_mut_ptr(), field(COEFFS + off));
+        }
         b.compute(law, mode);
         for q in 0..3 {
             if stores_spring {
