@@ -1,18 +1,21 @@
 #!/usr/bin/env bash
 # Cost against N (docs/performance.md): the settled 3000-grain bed tiled
-# 1x1, 2x2 and 6x6 in x and y (3000, 12000, 108000 grains; same depth), one
+# 1x1, 2x2, 6x6 and 18x18 in x and y (3000, 12000, 108000 and 972000
+# grains; same depth; TILES sets the tilings), one
 # thread, velocity Verlet with the full fluid model. The sizes are alternated
 # ROUNDS times; prints the median particle-steps/s of each, its ratio to the
 # 3000-grain rate, and the peak memory per grain (RSS of the whole process).
-#   bench/scaling.sh            (env: ROUNDS=3, PSTEPS=6e7 particle-steps per run)
+#   bench/scaling.sh            (env: ROUNDS=3, PSTEPS=6e7 particle-steps per run,
+#                                TILES="2 6 18", BIN)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROUNDS=${ROUNDS:-3}
 PSTEPS=${PSTEPS:-60000000}
-cargo build --release --quiet
+TILES=${TILES:-2 6 18}
+if [ -z "${BIN:-}" ]; then cargo build --release --quiet; BIN=target/release/bedload; fi
 mkdir -p target/scaling
 beds=("bench/bed-3000.csv 0.35 0.085")
-for k in 2 6; do
+for k in $TILES; do
   f=target/scaling/bed-$((3000 * k * k)).csv
   [ -f "$f" ] || python3 bench/tile_bed.py bench/bed-3000.csv 0.35 0.085 $k $k "$f"
   beds+=("$f $(python3 -c "print(0.35 * $k, 0.085 * $k)")")
@@ -23,7 +26,7 @@ for r in $(seq 1 "$ROUNDS"); do
     set -- $spec
     n=$(($(wc -l < "$1") - 1))
     steps=$((PSTEPS / n))
-    out=$( { /usr/bin/time -f "RSS %M" target/release/bedload bench --bed "$1" --set domain.lx=$2 --set domain.ly=$3 \
+    out=$( { /usr/bin/time -f "RSS %M" "$BIN" bench --bed "$1" --set domain.lx=$2 --set domain.ly=$3 \
       --threads 1 --integrators verlet --fluid on --steps $steps --reps 1 --warmup 50 ; } 2>&1 )
     rate[$n]+="$(awk '$1 == "verlet" { print $4 }' <<< "$out") "
     rss[$n]+="$(awk '$1 == "RSS" { print $2 }' <<< "$out") "
