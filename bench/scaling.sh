@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Cost against N (docs/performance.md): the settled 3000-grain bed tiled
+# Cost against N (docs/performance.md): the settled 3000-grain bed (in
+# Morton order) tiled
 # 1x1, 2x2, 6x6 and 18x18 in x and y (3000, 12000, 108000 and 972000
-# grains; same depth; TILES sets the tilings), one
+# grains; same depth; TILES sets the tilings; each tiled bed renumbered
+# along the Morton curve with bench/morton_bed.py), one
 # thread, velocity Verlet with the full fluid model. The sizes are alternated
 # ROUNDS times; prints the median particle-steps/s of each, its ratio to the
 # 3000-grain rate, and the peak memory per grain (RSS of the whole process).
@@ -17,7 +19,11 @@ mkdir -p target/scaling
 beds=("bench/bed-3000.csv 0.35 0.085")
 for k in $TILES; do
   f=target/scaling/bed-$((3000 * k * k)).csv
-  [ -f "$f" ] || python3 bench/tile_bed.py bench/bed-3000.csv 0.35 0.085 $k $k "$f"
+  # tiled, then renumbered along the Morton curve, as bedload numbers a
+  # bed it settles itself (settle.order = "morton")
+  [ -f "$f" ] || { python3 bench/tile_bed.py bench/bed-3000.csv 0.35 0.085 $k $k "$f.tiled" &&
+    python3 bench/morton_bed.py "$f.tiled" "$(python3 -c "print(0.35 * $k)")" "$(python3 -c "print(0.085 * $k)")" "$f" &&
+    rm "$f.tiled"; }
   beds+=("$f $(python3 -c "print(0.35 * $k, 0.085 * $k)")")
 done
 declare -A rate rss

@@ -55,3 +55,52 @@ fn settled_3000_grain_bed_has_plausible_packing_and_height() {
     // 28-38 mm (the paper's bed is about 36 mm thick, 5 d50)
     assert!(s.z_bed > 0.028 && s.z_bed < 0.038, "z_bed = {}", s.z_bed);
 }
+
+/// `settle.order`: the Morton renumbering of the settled grains is only a
+/// renumbering. The settle phase runs in the fill's order either way, so
+/// the `morton` bed holds exactly the rows of the `fill` bed, byte for
+/// byte, and in the order of the Morton curve (cells of the largest
+/// diameter): sorting it again leaves it as it is.
+#[test]
+fn the_morton_order_renumbers_the_settled_bed_and_changes_nothing_else() {
+    let bed_of = |order: &str| {
+        let dir = tempfile::tempdir().unwrap();
+        let cfg = Config::load(
+            "demo",
+            &[
+                "particles.n=300".into(),
+                "domain.lx=0.06".into(),
+                "domain.ly=0.04".into(),
+                "settle.min_time=0.1".into(),
+                format!("settle.order=\"{order}\""),
+            ],
+        )
+        .unwrap();
+        let opts = RunOptions {
+            stop_after_bed: true,
+            ..Default::default()
+        };
+        // stopping after the bed reports the run as interrupted
+        assert!(run::run(&cfg, dir.path(), &opts, &mut Silent).is_err());
+        let text = std::fs::read_to_string(dir.path().join("bed.csv")).unwrap();
+        (
+            text,
+            read_particle_csv(&dir.path().join("bed.csv")).unwrap(),
+        )
+    };
+    let (fill, _) = bed_of("fill");
+    let (morton, set) = bed_of("morton");
+    assert_ne!(fill, morton, "the order changed");
+    let rows = |t: &str| {
+        let mut v: Vec<String> = t.lines().map(String::from).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(rows(&fill), rows(&morton), "the same grains, rows moved");
+    let cell = set.diameter.iter().cloned().fold(0.0, f64::max);
+    let order = bedload::engine::neighbor::morton_order(&set.pos, cell, 0.06, 0.04);
+    assert!(
+        order.iter().enumerate().all(|(k, &i)| k == i),
+        "in curve order"
+    );
+}

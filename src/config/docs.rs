@@ -231,6 +231,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "settle.roughen",
         "fix the particles touching the wall after settling",
     ),
+    (
+        "settle.order",
+        "grain order of the settled bed: morton (space-filling curve, faster) or fill",
+    ),
     ("neighbor", "cell list + Verlet list"),
     (
         "neighbor.skin_d50",

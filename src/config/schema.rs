@@ -336,6 +336,24 @@ pub struct Settle {
     pub max_time: f64,
     /// Fix every particle touching the wall after settling.
     pub roughen: bool,
+    /// The order of the grains in the settled bed (`bed.csv` and every
+    /// output): `morton` renumbers them along a Morton (Z-order) curve of
+    /// their positions after settling, so that neighbours in space are
+    /// neighbours in memory (faster; docs/performance.md); `fill` keeps the
+    /// fill's order (largest first), which is what bedload did until
+    /// 2026-12-18 (it reproduces those runs bit for bit).
+    pub order: BedOrder,
+}
+
+/// The order of the grains of a settled bed (`settle.order`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BedOrder {
+    /// Along a Morton curve of the settled positions (cells of the largest
+    /// diameter), ties by fill order.
+    Morton,
+    /// The fill's order: by diameter, largest first.
+    Fill,
 }
 
 /// Neighbour list.
@@ -593,6 +611,7 @@ impl Default for Settle {
             min_time: 0.2,
             max_time: 5.0,
             roughen: true,
+            order: BedOrder::Morton,
         }
     }
 }

@@ -334,3 +334,65 @@ fn wrap(c: i64, n: i64) -> (i64, i64) {
         (c, 0)
     }
 }
+
+/// The order of the particles at `pos` along a Morton (Z-order) curve of
+/// cubic cells of side `cell` (m) in the periodic box `lx` x `ly` (m;
+/// positions are wrapped into it, z is counted from 0): `order[k]` is the
+/// particle that comes k-th. Particles in one cell keep their index order,
+/// so the order is a pure function of the positions and indices. Renumbering
+/// a bed in this order puts grains that are close in space close in memory
+/// (`settle.order = "morton"`).
+pub fn morton_order(pos: &[DVec3], cell: f64, lx: f64, ly: f64) -> Vec<usize> {
+    // 21 bits of a cell index spread to every third bit of a u64
+    fn spread(v: u64) -> u64 {
+        let mut x = v & 0x1f_ffff;
+        x = (x | x << 32) & 0x001f_0000_0000_ffff;
+        x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+        x = (x | x << 2) & 0x1249_2492_4924_9249;
+        x
+    }
+    let cell_index = |v: f64| ((v / cell).floor().max(0.0) as u64).min(0x1f_ffff);
+    let key = |p: DVec3| {
+        spread(cell_index(p.x.rem_euclid(lx)))
+            | spread(cell_index(p.y.rem_euclid(ly))) << 1
+            | spread(cell_index(p.z)) << 2
+    };
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by_key(|&i| (key(pos[i]), i));
+    order
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The eight cells of a 2x2x2 block come in Z order (x fastest, then y,
+    /// then z), the next block in x after them, particles sharing a cell in
+    /// index order, and positions outside the periodic box wrap into it.
+    #[test]
+    fn morton_order_visits_cells_along_the_z_curve() {
+        let c = 0.01;
+        let at = |x: f64, y: f64, z: f64| DVec3::new((x + 0.5) * c, (y + 0.5) * c, (z + 0.5) * c);
+        // particle -> its rank on the curve
+        let pts = [
+            (at(1.0, 1.0, 1.0), 7),
+            (at(2.0, 0.0, 0.0), 8),
+            (at(0.0, 0.0, 0.0), 0),
+            (at(1.0, 0.0, 0.0), 1),
+            (at(0.0, 1.0, 0.0), 2),
+            (at(1.0, 1.0, 0.0), 3),
+            (at(0.0, 0.0, 1.0), 4),
+            (at(1.0, 0.0, 1.0), 5),
+            (at(0.0, 1.0, 1.0), 6),
+            (at(2.0, 0.0, 0.0) + DVec3::new(1e-4, 0.0, 0.0), 9),
+            // x = -0.5 cells wraps to the last column (x = 3.5 cells of 4)
+            (at(-1.0, 0.0, 0.0), 10),
+        ];
+        let pos: Vec<DVec3> = pts.iter().map(|p| p.0).collect();
+        let order = morton_order(&pos, c, 4.0 * c, 2.0 * c);
+        let ranks: Vec<usize> = order.iter().map(|&i| pts[i].1).collect();
+        assert_eq!(ranks, (0..pts.len()).collect::<Vec<_>>());
+    }
+}

@@ -186,6 +186,39 @@ impl From<StoredHistory> for ContactHistory {
 }
 
 impl State {
+    /// Renumber the particles: particle k of the result is particle
+    /// `order[k]` of `self` (`order` a permutation of 0..n). Every
+    /// per-particle array moves with them: positions, velocities, spins,
+    /// radii, fixed flags, images, forces, torques, wall springs,
+    /// fluctuations and classes. The pair springs are keyed by particle
+    /// index and are not carried: the pair history must be empty (as it is
+    /// for a bed about to be saved), else this panics.
+    pub fn permute(&mut self, order: &[usize]) {
+        let n = self.len();
+        assert_eq!(order.len(), n, "a permutation of every particle");
+        assert!(
+            self.contacts.pairs.is_empty() && self.rolling.pairs.is_empty(),
+            "State::permute needs an empty pair history"
+        );
+        fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
+            if !v.is_empty() {
+                *v = order.iter().map(|&k| v[k]).collect();
+            }
+        }
+        apply(&mut self.pos, order);
+        apply(&mut self.vel, order);
+        apply(&mut self.omega, order);
+        apply(&mut self.radius, order);
+        apply(&mut self.fixed, order);
+        apply(&mut self.image, order);
+        apply(&mut self.force, order);
+        apply(&mut self.torque, order);
+        apply(&mut self.contacts.wall, order);
+        apply(&mut self.rolling.wall, order);
+        apply(&mut self.fluctuation, order);
+        apply(&mut self.class, order);
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.pos.len()

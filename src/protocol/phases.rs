@@ -5,7 +5,8 @@
 //! a forced neighbour rebuild, so that a resumed run repeats an
 //! uninterrupted one bit for bit.
 
-use crate::config::Config;
+use crate::config::{BedOrder, Config};
+use crate::engine::neighbor::morton_order;
 use crate::engine::stage::StageTimes;
 use crate::engine::state::{Phase, State};
 use crate::engine::stepper::Stepper;
@@ -98,6 +99,9 @@ pub(crate) fn run_phases(
     if st.phase == Phase::Settle {
         settle(ses, st, &mut stepper, manifest, obs, resumed)?;
         roughen(cfg, st, &mut stepper, manifest, obs);
+        if cfg.settle.order == BedOrder::Morton {
+            renumber_morton(cfg, st, &mut stepper, obs);
+        }
         save_bed(ses, st)?;
         // Start the flow from exactly what bed.csv holds (wrapped positions,
         // no contact history), so that this run and any run given
@@ -232,6 +236,22 @@ fn roughen(
     ));
 }
 
+/// Renumber the settled grains along a Morton curve of their positions
+/// (`settle.order = "morton"`), in cells of the largest diameter, so that
+/// grains close in space are close in memory. The history is dropped first:
+/// the flow starts from what `bed.csv` holds, without it.
+fn renumber_morton(cfg: &Config, st: &mut State, stepper: &mut Stepper, obs: &mut dyn Observer) {
+    st.contacts.clear();
+    st.rolling.clear();
+    let cell = 2.0 * st.radius.iter().cloned().fold(0.0, f64::max);
+    let order = morton_order(&st.pos, cell, cfg.domain.lx, cfg.domain.ly);
+    st.permute(&order);
+    stepper.set_properties(st);
+    stepper.nl = Default::default();
+    stepper.force_rebuild = true;
+    obs.note("grains renumbered along a Morton curve of the settled bed (settle.order)");
+}
+
 /// Save the bed as `bed.csv` (reusable by other runs).
 fn save_bed(ses: &Session, st: &State) -> Result<(), RunError> {
     let (cfg, p) = (ses.cfg, ses.paths.bed());
@@ -249,6 +269,7 @@ fn restart_from_saved_bed(cfg: &Config, st: &mut State, stepper: &mut Stepper) {
     }
     st.image.iter_mut().for_each(|im| *im = [0, 0]);
     st.contacts.clear();
+    st.rolling.clear();
     stepper.nl = Default::default();
     stepper.force_rebuild = true;
 }
