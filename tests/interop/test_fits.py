@@ -33,7 +33,9 @@ def test_eq15_linearised(agg):
     f = agg["transport_linearised"]
     assert f["method"] == "linearised" and f["n"] == 4
     assert m**1.5 == pytest.approx(f["a_q"], rel=REL)
-    assert -b / m == pytest.approx(f["tau_c"], rel=REL)
+    # tau_c* may lie near 0 (here -3e-4), where -b/m loses the relative
+    # precision of b: 1e-6 of the stresses fitted, as in the non-linear test
+    assert -b / m == pytest.approx(f["tau_c"], rel=REL, abs=REL * tau.mean())
 
 
 def test_eq15_nonlinear(agg):

@@ -8,7 +8,7 @@
 # docs/validation/study/NAME, NAME the sweep directory's name without its
 # "sweep-" prefix) it runs `bedload analyze RUN --readings` and copies
 # manifest.json, config.toml and analysis/ (summary.json with the intervals,
-# the CSVs, the readings table, the figures as PNG) to DEST/LABEL/, and the
+# the CSVs, the readings table, Figs. 3a, 6 and 8 as PNG) to DEST/LABEL/, and the
 # settled bed.csv of a run that settled its own (the bed the other runs of
 # the sweep, and the readings sweep, start from). DEST is
 # then a sweep directory that `bedload report DEST` reads without the
@@ -37,8 +37,10 @@ for run in "$SWEEP"/*/; do
         cp "$run/bed.csv" "$DEST/$l/"
     fi
     # the outputs of the analysis, without the SVG twins of the PNG figures
+    # and without the one-frame picture of the bed (fig5_frame, bed_frame.csv:
+    # a snapshot, not a statistic)
     for f in "$run"/analysis/*; do
-        case $f in *.svg) continue ;; esac
+        case $f in *.svg | */fig5_frame.* | */bed_frame.csv) continue ;; esac
         cp "$f" "$DEST/$l/analysis/"
     done
     echo "run $l: collected into $DEST/$l"
