@@ -104,3 +104,41 @@ fn the_morton_order_renumbers_the_settled_bed_and_changes_nothing_else() {
         "in curve order"
     );
 }
+
+/// A settled scene keeps the order its file gives, whatever `settle.order`
+/// says: two grains resting on the wall, the first at large x, which the
+/// Morton curve would put second.
+#[test]
+fn a_settled_scene_keeps_its_order() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = dir.path().join("two.csv");
+    std::fs::write(
+        &scene,
+        "x,y,z,d,vx,vy,vz,wx,wy,wz,fixed\n\
+         0.05,0.02,0.004,0.008,0,0,0,0,0,0,0\n\
+         0.01,0.02,0.003,0.006,0,0,0,0,0,0,0\n",
+    )
+    .unwrap();
+    let cfg = Config::load(
+        "demo",
+        &[
+            format!("particles.initial=\"{}\"", scene.display()),
+            "particles.n=2".into(),
+            "domain.lx=0.06".into(),
+            "domain.ly=0.04".into(),
+            "settle.enabled=true".into(),
+            "settle.min_time=0.05".into(),
+            "settle.roughen=false".into(),
+            "settle.order=\"morton\"".into(),
+        ],
+    )
+    .unwrap();
+    let opts = RunOptions {
+        stop_after_bed: true,
+        ..Default::default()
+    };
+    assert!(run::run(&cfg, &dir.path().join("run"), &opts, &mut Silent).is_err());
+    let bed = read_particle_csv(&dir.path().join("run/bed.csv")).unwrap();
+    assert_eq!(bed.diameter, vec![0.008, 0.006], "the scene's order");
+    assert!(bed.pos[0].x > bed.pos[1].x);
+}

@@ -341,7 +341,8 @@ pub struct Settle {
     /// their positions after settling, so that neighbours in space are
     /// neighbours in memory (faster; docs/performance.md); `fill` keeps the
     /// fill's order (largest first), which is what bedload did until
-    /// 2026-12-18 (it reproduces those runs bit for bit).
+    /// 2026-12-18 (it reproduces those runs bit for bit). Only a random
+    /// fill is renumbered: a given bed or scene keeps its order.
     pub order: BedOrder,
 }
 

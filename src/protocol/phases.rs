@@ -99,7 +99,8 @@ pub(crate) fn run_phases(
     if st.phase == Phase::Settle {
         settle(ses, st, &mut stepper, manifest, obs, resumed)?;
         roughen(cfg, st, &mut stepper, manifest, obs);
-        if cfg.settle.order == BedOrder::Morton {
+        // a random fill only: the grains of a scene keep the ids it gave
+        if cfg.settle.order == BedOrder::Morton && cfg.particles.initial.is_empty() {
             renumber_morton(cfg, st, &mut stepper, obs);
         }
         save_bed(ses, st)?;
