@@ -45,3 +45,21 @@ for run in "$SWEEP"/*/; do
     done
     echo "run $l: collected into $DEST/$l"
 done
+# and each run's statistics over consecutive 5-s windows of its statistics
+# window (summaries only): the scatter from window to window, against the
+# bootstrap's (docs/validation.md, "The full-length study")
+for run in "$SWEEP"/*/; do
+    run=${run%/}; l=$(basename "$run")
+    [ -f "$DEST/$l/analysis/summary.json" ] && [ -f "$run/snapshots/time.npy" ] || continue
+    [ -d "$DEST/$l/windows" ] && continue
+    starts=$(python3 -c "
+import json; m = json.load(open('$run/manifest.json'))
+t, T = m['spinup'], m['duration']
+print(' '.join(f'{t + 5 * k:g}' for k in range(int(T // 5 + 1e-9))))")
+    for t in $starts; do
+        "$B" analyze "$run" --t-start "$t" --window 5 --no-figures --out "$DEST/$l/windows/t$t" > /dev/null
+        # the summary is what is kept
+        find "$DEST/$l/windows/t$t" -type f ! -name summary.json -delete
+    done
+    echo "run $l: 5-s windows from t = $(echo $starts | tr ' ' ','): $DEST/$l/windows/"
+done
