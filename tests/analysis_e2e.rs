@@ -222,6 +222,51 @@ fn run_analyze_and_export_vtk() {
     );
     assert!(!run.join("w2/fig3a_q_star.png").exists());
 
+    // one frame in two: eq. 14 over the frames at multiples of 2 output
+    // intervals in the same window (0.10, 0.12, 0.14 s)
+    let (code, _, err) = bedload(
+        &[
+            "analyze",
+            "run",
+            "--t-start",
+            "0.1",
+            "--window",
+            "0.05",
+            "--entrain-dt",
+            "0.04",
+            "--frame-stride",
+            "2",
+            "--no-figures",
+            "--out",
+            "run/w2s",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "analyze --frame-stride failed: {err}");
+    let s3 = json(&run.join("w2s/summary.json"));
+    assert_eq!(s3["params"]["frame_stride"].as_u64(), Some(2));
+    let dt_out = s3["run"]["output_interval"].as_f64().unwrap();
+    let half: Vec<f64> = rows
+        .iter()
+        .filter(|(t, _)| *t >= 0.1 - eps && *t <= 0.15 + eps)
+        .filter(|(t, _)| ((t / dt_out).round() * dt_out - t).abs() <= eps)
+        .map(|r| r.1)
+        .collect();
+    assert_eq!(
+        half.len(),
+        3,
+        "frames at multiples of {dt_out} s in [0.1, 0.15]"
+    );
+    let mean3 = half.iter().sum::<f64>() / half.len() as f64;
+    let q3 = s3["transport"]["q_star_mean"].as_f64().unwrap();
+    assert!(
+        (q3 - mean3).abs() <= 1e-5 * scale + 1e-12,
+        "q*_T one frame in two {q3} vs {mean3}"
+    );
+    let (code, _, err) = bedload(&["analyze", "run", "--frame-stride", "0"], d);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("--frame-stride = 0"), "{err}");
+
     // every analysis parameter is accepted
     let (code, _, err) = bedload(
         &[

@@ -72,8 +72,22 @@ pub fn variants(base: &AnalysisParams) -> Vec<(String, AnalysisParams)> {
     v
 }
 
+/// The paper's frame interval, s ("every 0.05 s").
+pub const PAPER_FRAME_INTERVAL: f64 = 0.05;
+
+/// The stride that reads a run written every `output_interval` (s) at the
+/// paper's 50-ms frames, when that is a whole number of frames above 1
+/// (a run written every 10 ms: 5), else `None`.
+pub fn paper_frame_stride(output_interval: f64) -> Option<usize> {
+    let k = PAPER_FRAME_INTERVAL / output_interval;
+    let r = k.round();
+    (output_interval > 0.0 && r >= 2.0 && (k - r).abs() <= 1e-6 * r).then_some(r as usize)
+}
+
 /// One reading on `run`.
 pub fn reading_row(run: &RunData, name: &str, params: &AnalysisParams) -> Result<ReadingRow> {
+    let strided = run.strided(params.frame_stride)?;
+    let run: &RunData = &strided;
     let mut warnings = Vec::new();
     let w = resolve_window(run, params, &mut warnings)?;
     let bed = bed_stats(
@@ -106,10 +120,24 @@ pub fn reading_row(run: &RunData, name: &str, params: &AnalysisParams) -> Result
     })
 }
 
-/// Every reading of [`variants`] on `run`.
+/// Every reading of [`variants`] on `run`, and for a run written more
+/// often than the paper's 50 ms (e.g. every 10 ms), the same run read at
+/// 50-ms frames ([`paper_frame_stride`]).
 pub fn readings(run: &RunData, base: &AnalysisParams) -> Result<Vec<ReadingRow>> {
-    variants(base)
-        .iter()
+    let mut v = variants(base);
+    let oi = run.manifest.output_interval * base.frame_stride.max(1) as f64;
+    if let Some(k) = paper_frame_stride(oi) {
+        let mut p = base.clone();
+        p.frame_stride = base.frame_stride.max(1) * k;
+        v.push((
+            format!(
+                "frames every 50 ms (1 in {k} of the {:.0}-ms frames)",
+                oi * 1e3
+            ),
+            p,
+        ));
+    }
+    v.iter()
         .map(|(name, p)| reading_row(run, name, p).with_context(|| format!("reading `{name}`")))
         .collect()
 }

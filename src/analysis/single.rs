@@ -72,6 +72,9 @@ pub(crate) fn resolve_window(
     if params.bins == 0 {
         bail!("analysis: `bins` must be at least 1");
     }
+    if params.frame_stride == 0 {
+        bail!("analysis: `frame_stride` must be at least 1");
+    }
     if !(params.column_size_d50 > 0.0) || !(params.entrain_dt > 0.0) {
         bail!("analysis: `column_size_d50` and `entrain_dt` must be positive");
     }
@@ -128,6 +131,8 @@ pub(crate) fn resolve_window(
 
 /// [`analyze_data`] writing into `out` instead of `run.dir/analysis`.
 pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Result<Summary> {
+    let strided = run.strided(params.frame_stride)?;
+    let run: &RunData = &strided;
     let m = &run.manifest;
     let d50 = m.d50_nominal;
     let mut warnings = Vec::new();
@@ -204,6 +209,7 @@ pub fn analyze_data_to(run: &RunData, params: &AnalysisParams, out: &Path) -> Re
             stationary: params.stationary,
             entrain_test: params.entrain_test,
             frame_time: run.time[fig_frame],
+            frame_stride: params.frame_stride,
         },
         run: RunInfo {
             n_particles: run.n,

@@ -124,6 +124,21 @@ pub struct AnalysisParams {
     /// Time of the frame drawn in Fig. 5 (s); default the last frame of the
     /// window. The nearest frame is used.
     pub frame_time: Option<f64>,
+    /// Read one frame in `frame_stride` (default 1: every frame): a run
+    /// written every 10 ms read with a stride of 5 is the same run seen
+    /// every 50 ms, the paper's frame interval (a reading of issue 17).
+    /// The frames kept are those at multiples of `frame_stride` output
+    /// intervals.
+    #[serde(skip_serializing_if = "is_one")]
+    pub frame_stride: usize,
+}
+
+fn is_one(k: &usize) -> bool {
+    *k == 1
+}
+
+fn one() -> usize {
+    1
 }
 
 impl Default for AnalysisParams {
@@ -142,6 +157,7 @@ impl Default for AnalysisParams {
             entrain_test: EntrainTest::Net,
             figures: true,
             frame_time: None,
+            frame_stride: 1,
         }
     }
 }
@@ -176,6 +192,10 @@ pub struct ResolvedParams {
     pub entrain_test: EntrainTest,
     /// Time of the frame of Fig. 5 (s).
     pub frame_time: f64,
+    /// One frame in `frame_stride` read (1: every frame; written only
+    /// when it is not 1).
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub frame_stride: usize,
 }
 
 /// Run constants used by the analysis (SI).

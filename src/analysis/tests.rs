@@ -68,9 +68,13 @@ fn threshold_velocity_by_hand() {
 /// - particle 3 creeps at u_x = 0.15 m/s < u_th (stationary by velocity)
 ///   but only covers 75 mm in 0.5 s: never entrained.
 fn trajectories() -> RunData {
+    trajectories_at(0.05, 100)
+}
+
+/// [`trajectories`] written every `dt` (s), `f` frames (particle 0 rocks
+/// from frame to frame).
+fn trajectories_at(dt: f64, f: usize) -> RunData {
     let n = 4;
-    let f = 100;
-    let dt = 0.05;
     let m = manifest(n, 0.1044, 0.0, 5.0, dt);
     let mut pos = vec![0.0; f * n * 3];
     let mut image = vec![0i32; f * n * 2];
@@ -156,6 +160,53 @@ fn planted_entrainment_events() {
     // crosses the boundary) would be missed: check the wrapped difference
     // really is negative.
     assert!(run.pos_at(25, 1)[0] - run.pos_at(15, 1)[0] < 0.0);
+}
+
+/// Frames every 10 ms read one in five are the frames every 50 ms, and the
+/// look-ahead test fires later on them: particle 1 of [`trajectories`]
+/// covers x(t + 0.5) - x(t) = 0.4 (t - 0.5) >= 82.45 mm from t = 0.7061 s,
+/// so at frame 71 (0.71 s) of the 10-ms frames and at frame 15 (0.75 s) of
+/// the 50-ms ones; the second excursion at 2.71 s and 2.75 s.
+#[test]
+fn a_frame_stride_reads_the_run_at_the_coarser_frames() {
+    let fine = trajectories_at(0.01, 500);
+    let coarse = trajectories();
+    let s = fine.every(5).unwrap();
+    assert_eq!(s.frames(), coarse.frames());
+    assert_abs_diff_eq!(s.manifest.output_interval, 0.05, epsilon = 1e-15);
+    for k in 0..s.frames() {
+        assert_abs_diff_eq!(s.time[k], coarse.time[k], epsilon = 1e-12);
+        for p in 0..s.n {
+            for c in 0..3 {
+                assert_abs_diff_eq!(s.pos_at(k, p)[c], coarse.pos_at(k, p)[c], epsilon = 1e-12);
+                assert_abs_diff_eq!(s.vel_at(k, p)[c], coarse.vel_at(k, p)[c], epsilon = 1e-12);
+            }
+        }
+    }
+    assert_eq!(s.image, coarse.image);
+    let m = &fine.manifest;
+    let (_, u_th) = threshold_velocity(m.u_tau, 0.051, m.rho_s, m.rho_f, m.g, D50, 5.0);
+    let events = |run: &RunData| {
+        let lag = lag_frames(&run.time, 0.5, run.manifest.output_interval);
+        entrainment_events(run, u_th, 0..run.frames(), lag, 0.036, HeightRef::Top)
+            .events
+            .iter()
+            .map(|e| (e.particle, e.frame))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(events(&fine), vec![(1, 71), (1, 271)]);
+    assert_eq!(events(&s), vec![(1, 15), (1, 55)]);
+    assert_eq!(events(&s), events(&coarse));
+    // a stride of 0 is refused, 1 is the run itself
+    assert!(fine.every(0).is_err());
+    assert_eq!(fine.every(1).unwrap().time, fine.time);
+    // the readings add the 50-ms reading only to runs written more often
+    use crate::analysis::readings::paper_frame_stride;
+    assert_eq!(paper_frame_stride(0.01), Some(5));
+    assert_eq!(paper_frame_stride(0.025), Some(2));
+    assert_eq!(paper_frame_stride(0.05), None);
+    assert_eq!(paper_frame_stride(0.03), None);
+    assert_eq!(paper_frame_stride(0.1), None);
 }
 
 /// Bed surface of in-memory frames: columns are 2 d50 (25 x 6); a moving

@@ -107,6 +107,10 @@ pub struct AnalysisArgs {
     /// Time of the frame drawn in Fig. 5, s [default: the last window frame]
     #[arg(long, value_name = "S")]
     frame_time: Option<f64>,
+    /// Read one frame in K (1-10000): a run written every 10 ms read with
+    /// --frame-stride 5 is seen at the paper's 50-ms frames
+    #[arg(long, value_name = "K", default_value_t = 1)]
+    frame_stride: usize,
     /// Write no figures (the CSVs and summary.json are always written)
     #[arg(long)]
     no_figures: bool,
@@ -139,6 +143,10 @@ impl AnalysisArgs {
             (self.height == Height::Centre).then(|| "centre".to_string()),
         );
         opt("frame-time", self.frame_time.map(|x| x.to_string()));
+        opt(
+            "frame-stride",
+            (self.frame_stride != 1).then(|| self.frame_stride.to_string()),
+        );
         if self.no_figures {
             v.push("--no-figures".into());
         }
@@ -176,6 +184,12 @@ impl AnalysisArgs {
         }
         pos("column-d50", self.column_d50)?;
         pos("entrain-dt", self.entrain_dt)?;
+        if self.frame_stride == 0 || self.frame_stride > 10_000 {
+            return Err(input(format!(
+                "--frame-stride = {} must be between 1 and 10000",
+                self.frame_stride
+            )));
+        }
         if self.bins == 0 || self.bins > 100_000 {
             return Err(input(format!(
                 "--bins = {} must be between 1 and 100000",
@@ -212,6 +226,7 @@ impl AnalysisArgs {
             },
             figures: !self.no_figures,
             frame_time: self.frame_time,
+            frame_stride: self.frame_stride,
         })
     }
 }

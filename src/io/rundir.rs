@@ -443,6 +443,73 @@ impl RunData {
         })
     }
 
+    /// [`RunData::every`], without a copy for a stride of 0 or 1.
+    pub fn strided(&self, stride: usize) -> Result<std::borrow::Cow<'_, RunData>> {
+        Ok(if stride > 1 {
+            std::borrow::Cow::Owned(self.every(stride)?)
+        } else {
+            std::borrow::Cow::Borrowed(self)
+        })
+    }
+
+    /// The same run read one frame in `stride`: the frames whose time is a
+    /// multiple of `stride` output intervals (to within 1e-6 of one), with
+    /// the manifest's `output_interval` multiplied by `stride`. A run
+    /// written every 10 ms read with a stride of 5 is the run as frames
+    /// every 50 ms would have shown it. Fails when no frame is left.
+    pub fn every(&self, stride: usize) -> Result<RunData> {
+        if stride == 0 {
+            bail!("frame stride must be at least 1");
+        }
+        if stride == 1 {
+            return Ok(self.clone());
+        }
+        let dt = self.manifest.output_interval * stride as f64;
+        if dt.is_nan() || dt <= 0.0 {
+            bail!(
+                "{}: output_interval = {} s: cannot read one frame in {stride}",
+                self.dir.display(),
+                self.manifest.output_interval
+            );
+        }
+        let tol = 1e-6 * self.manifest.output_interval;
+        let keep: Vec<usize> = (0..self.frames())
+            .filter(|&k| {
+                let t = self.time[k];
+                (t - (t / dt).round() * dt).abs() <= tol
+            })
+            .collect();
+        if keep.is_empty() {
+            bail!(
+                "{}: no frame at a multiple of {dt} s (one frame in {stride})",
+                self.dir.display()
+            );
+        }
+        let n = self.n;
+        let pick = |v: &[f64], w: usize| -> Vec<f64> {
+            keep.iter()
+                .flat_map(|&k| v[k * n * w..(k + 1) * n * w].iter().copied())
+                .collect()
+        };
+        let mut manifest = self.manifest.clone();
+        manifest.output_interval = dt;
+        Ok(RunData {
+            dir: self.dir.clone(),
+            manifest,
+            time: keep.iter().map(|&k| self.time[k]).collect(),
+            n,
+            pos: pick(&self.pos, 3),
+            image: keep
+                .iter()
+                .flat_map(|&k| self.image[k * n * 2..(k + 1) * n * 2].iter().copied())
+                .collect(),
+            vel: pick(&self.vel, 3),
+            diameter: self.diameter.clone(),
+            fixed: self.fixed.clone(),
+            class: self.class.clone(),
+        })
+    }
+
     /// Number of grain classes (0 for a one-material bed).
     pub fn n_classes(&self) -> usize {
         if self.class.is_empty() {
