@@ -10,7 +10,18 @@ null change looks like in the same units: if it comes out at 2-3 standard
 errors, the bootstrap understates the run-to-run scatter, and the effects
 must be read against the replica's spread rather than the bootstrap's.
 
-usage: effects.py REF_RUN_DIR [RUN_DIR ...] [--replica LABEL=RUN_DIR ...] > table.md
+With --pairs A.json=SWEEP_DIR (realisation A of some runs as numbers,
+docs/validation/study/replica-5998111.json, against the collected runs of
+SWEEP_DIR of the same labels) and the --replica runs (each against the
+reference), a second table gives each effect in units of the run-to-run
+scatter measured by those pairs: sigma_d, the root mean square of the
+pairs' relative differences (a - b) / |(a + b) / 2| times the reference's
+|value|, is the standard deviation of the difference between two runs
+that differ by nothing that matters, and each effect is (x - ref) / sigma_d.
+A quantity without a pair gets no entry there.
+
+usage: effects.py REF_RUN_DIR [RUN_DIR ...] [--replica LABEL=RUN_DIR ...]
+                  [--pairs A.json=SWEEP_DIR] > table.md
 Each RUN_DIR is a collected run (docs/validation/study/collect.sh):
 RUN_DIR/analysis/summary.json. The label of a run is its directory name.
 """
@@ -41,11 +52,13 @@ def main(argv):
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__, file=sys.stderr)
         return 2
-    runs, replicas, it = [], [], iter(argv)
+    runs, replicas, pairs_from, it = [], [], [], iter(argv)
     for a in it:
         if a == "--replica":
             label, d = next(it).split("=", 1)
             replicas.append((label, d))
+        elif a == "--pairs":
+            pairs_from.append(next(it).split("=", 1))
         else:
             runs.append((Path(a).name, a))
     (ref_label, ref_dir), others = runs[0], runs[1:]
@@ -70,7 +83,55 @@ def main(argv):
     print(f"Each cell: the estimate, its 95 % block-bootstrap interval and, in "
           f"parentheses, its difference from {ref_label} over the combined "
           f"standard error sqrt(se^2 + se_ref^2).")
+    if pairs_from or replicas:
+        scatter_table(ref_label, ref, rows, pairs(ref, replicas, pairs_from))
     return 0
+
+
+def pairs(ref, replicas, pairs_from):
+    """(label, {quantity: (a, b)}) of every pair of realisations."""
+    out = [(f"{l} against the reference", {k: (load(d)[k][0], ref[k][0]) for k, _, _ in QUANTITIES})
+           for l, d in replicas]
+    for a_json, sweep in pairs_from:
+        rec = json.loads(Path(a_json).read_text())
+        for label, ra in rec["runs"].items():
+            p = Path(sweep) / label
+            if not (p / "analysis" / "summary.json").is_file():
+                continue
+            b = load(p)
+            out.append((f"run {label}, {rec['commit']} against {Path(sweep).name}",
+                        {k: (ra[k][0], b[k][0]) for k, _, _ in QUANTITIES if k in ra}))
+    return out
+
+
+def scatter_table(ref_label, ref, rows, prs):
+    sig = {}
+    for k, _, _ in QUANTITIES:
+        rel = [(a - b) / abs(0.5 * (a + b)) for _, q in prs if k in q for a, b in [q[k]]]
+        if rel:
+            sig[k] = (math.sqrt(sum(r * r for r in rel) / len(rel)) * abs(ref[k][0]), len(rel))
+    print()
+    print("In units of the run-to-run scatter: (x - " + ref_label + ") / sigma_d, with sigma_d "
+          "the standard deviation of the difference between two realisations, from "
+          f"{len(prs)} pairs ({'; '.join(l for l, _ in prs)}).")
+    print()
+    print("| run | " + " | ".join(n for _, n, _ in QUANTITIES) + " |")
+    print("|" + "---|" * (len(QUANTITIES) + 1))
+    cells = [f"{QUANTITIES[i][2].format(sig[k][0])} ({sig[k][1]} pairs)" if k in sig else "-"
+             for i, (k, _, _) in enumerate(QUANTITIES)]
+    print("| sigma_d | " + " | ".join(cells) + " |")
+    for label, r, _ in rows[1:]:
+        cells = []
+        for k, _, _ in QUANTITIES:
+            if k in sig and sig[k][0] > 0:
+                z = (r[k][0] - ref[k][0]) / sig[k][0]
+                cells.append(f"**{z:+.1f}**" if abs(z) >= 2 else f"{z:+.1f}")
+            else:
+                cells.append("-")
+        print(f"| {label} | " + " | ".join(cells) + " |")
+    print()
+    print("Bold: at least 2 sigma_d, an effect beyond what a second realisation "
+          "of the same run gives.")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,35 @@
+#!/bin/sh
+# Everything docs/validation.md shows of the full-length study, from the
+# collected runs in this folder, by one command (from the repository root):
+#   sh docs/validation/study/make.sh
+# 1. the generated report (Tables 3 and 4 with intervals, the figures, the
+#    analysis readings tables, a verdict per claim) from paper-full/
+#    (docs/validation/make.sh);
+# 2. the two realisations of runs 1, 3 and 7 (replicas.py);
+# 3. every run's 5-s windows against its bootstrap (windows.py);
+# 4. the physics readings and additions on run 3 (paper-3-readings/), in
+#    units of the bootstrap error and of the run-to-run scatter
+#    (effects.py; the replicas: the seed-2 run, a second bed, and
+#    realisation A).
+# Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
+# study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
+set -eu
+S=docs/validation/study
+DOC=docs/validation.md
+[ -f "$DOC" ] || { echo "study/make.sh: run it from the repository root" >&2; exit 2; }
+sh docs/validation/make.sh "$S/paper-full"
+python3 "$S/replicas.py" "$S/replica-5998111.json" "$S/paper-full" | python3 "$S/insert.py" replicas "$DOC"
+python3 "$S/windows.py" "$S/paper-full" | python3 "$S/insert.py" windows "$DOC"
+# the readings in the order of the sweep file; seed-2 is a replica (another bed)
+set --
+for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings.toml); do
+    [ -f "$S/paper-3-readings/$l/analysis/summary.json" ] || continue
+    [ "$l" = seed-2 ] && continue
+    set -- "$@" "$S/paper-3-readings/$l"
+done
+REP=
+[ -f "$S/paper-3-readings/seed-2/analysis/summary.json" ] && REP="--replica seed-2=$S/paper-3-readings/seed-2"
+# shellcheck disable=SC2086
+python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
+    | python3 "$S/insert.py" readings "$DOC"
+echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"
