@@ -129,6 +129,17 @@ fn setup_threads(threads: Option<usize>) -> Result<usize> {
     Ok(n)
 }
 
+/// Run `f` on a worker thread of the global pool, so that the stepper's
+/// parallel loops run where they are called instead of being handed from
+/// the main thread to the pool and back several times a step. That hand-off
+/// (a `LockLatch` wait per loop) made `run` and `resume` on one thread about
+/// half as fast as the same run inside a sweep, with the main thread
+/// spinning on the latch's mutex (docs/performance.md, "Where a run's
+/// thread waits"). The work and its order are the same, so the bits are.
+fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
+}
+
 fn main() {
     tracing_subscriber::fmt()
         .with_env_filter(
@@ -226,7 +237,7 @@ fn cmd_run(
             threads
         ));
     }
-    let res = run::run(&cfg, &dir, &opts, &mut rep);
+    let res = on_pool(|| run::run(&cfg, &dir, &opts, &mut rep));
     rep.finish(outcome(&res));
     hint_resume(&res, &dir);
     let s = res?;
@@ -278,7 +289,7 @@ fn cmd_resume(
             threads
         ));
     }
-    let res = run::resume(dir, &opts, &mut rep);
+    let res = on_pool(|| run::resume(dir, &opts, &mut rep));
     rep.finish(outcome(&res));
     hint_resume(&res, dir);
     let s = res?;
