@@ -1,5 +1,5 @@
 #!/bin/sh
-# The analysis readings table (docs/validation.md, "Analysis readings"):
+# The analysis readings table (docs/validation/shortened.md, "Analysis readings (first look, shortened runs)"):
 # `bedload analyze --readings` on every run of a sweep, one table per run.
 #   sh docs/validation/readings/make.sh SWEEP_DIR
 # The committed tables come from the sweep of examples/sweeps/exner-check.toml
