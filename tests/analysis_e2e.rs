@@ -367,9 +367,19 @@ set = { "flow.tau_star" = 0.15 }
         "1",
         "--entrain-dt",
         "0.02",
+        "--progress-every",
+        "0.001",
     ];
     let (code, out, err) = bedload(&args, d);
     assert_eq!(code, 0, "sweep failed: {err}\n{out}");
+    // progress lines per run, with the estimate of the time left
+    for l in ["hi", "lo"] {
+        assert!(
+            err.lines()
+                .any(|x| x.contains(&format!("] run {l}:")) && x.contains("| ETA phase")),
+            "no progress line of run {l}:\n{err}"
+        );
+    }
     let sw = d.join("sw");
     for l in ["hi", "lo"] {
         let m = json(&sw.join(l).join("manifest.json"));

@@ -344,6 +344,11 @@ pub struct SweepArgs {
     /// --slurm: write the job scripts, submit nothing
     #[arg(long)]
     pub(crate) dry_run: bool,
+    /// A progress line per running run (simulated time, steps/s, q*, ETA)
+    /// every SECONDS of wall time; 0: none [default:
+    /// $BEDLOAD_PROGRESS_EVERY, else 300]
+    #[arg(long, value_name = "SECONDS")]
+    pub(crate) progress_every: Option<f64>,
     /// Redo the finished runs made with other options than the sweep asks
     /// for now (by default they are kept, and marked STALE in the tables)
     #[arg(long)]
@@ -423,12 +428,52 @@ pub(crate) fn load_spec(a: &SweepArgs) -> Result<(SweepSpec, PathBuf)> {
     Ok((spec, base))
 }
 
-/// Prints what the sweep does, one stderr line per event.
+/// Default interval between a sweep's progress lines, s (a sweep's runs
+/// take minutes to hours; `bedload run`'s 30 s would flood its log).
+pub(crate) const SWEEP_PROGRESS_EVERY: f64 = 300.0;
+
+/// The interval of a sweep's progress lines: `--progress-every`, else
+/// `BEDLOAD_PROGRESS_EVERY`, else [`SWEEP_PROGRESS_EVERY`]; 0 means none.
+pub(crate) fn progress_every(a: &SweepArgs) -> Result<Option<std::time::Duration>> {
+    let flag = match a.progress_every {
+        Some(v) => Some(v),
+        None if std::env::var(super::progress::EVERY_ENV).is_ok() => None,
+        None => Some(SWEEP_PROGRESS_EVERY),
+    };
+    let d = super::progress::interval(flag).map_err(input)?;
+    Ok((!d.is_zero()).then_some(d))
+}
+
+/// Prints what the sweep does, one stderr line per event, and every
+/// `every` of wall time a progress line per running run with its ETA (as
+/// `bedload run` writes them when stderr is not a terminal).
 pub(crate) struct SweepPrinter {
     pub(crate) n: usize,
+    pub(crate) every: Option<std::time::Duration>,
+    /// Per run: the estimator, the phase it follows and when its last line
+    /// was printed.
+    pub(crate) eta: std::sync::Mutex<
+        std::collections::HashMap<
+            usize,
+            (
+                super::progress::Eta,
+                bedload::engine::state::Phase,
+                std::time::Instant,
+            ),
+        >,
+    >,
 }
 
 impl SweepPrinter {
+    /// Progress lines every `every` (`None`: none).
+    pub(crate) fn new(n: usize, every: Option<std::time::Duration>) -> Self {
+        SweepPrinter {
+            n,
+            every,
+            eta: Default::default(),
+        }
+    }
+
     fn tag(&self, i: usize, t: &Task) -> String {
         format!("[{}/{}] run {}:", i + 1, self.n, t.label)
     }
@@ -456,6 +501,29 @@ impl SweepObserver for SweepPrinter {
     }
     fn run_note(&self, i: usize, t: &Task, msg: &str) {
         super::progress::eline(&format!("{}   {msg}", self.tag(i, t)));
+    }
+    fn run_progress(&self, i: usize, t: &Task, p: &bedload::protocol::run::Progress) {
+        let Some(every) = self.every else { return };
+        let mut m = self.eta.lock().unwrap_or_else(|e| e.into_inner());
+        let now = std::time::Instant::now();
+        let (eta, phase, last) = m.entry(i).or_insert_with(|| {
+            let mut e = super::progress::Eta::default();
+            e.phase_started();
+            (e, p.phase, now)
+        });
+        if *phase != p.phase {
+            eta.phase_started();
+            *phase = p.phase;
+        }
+        let est = eta.update(p);
+        if now.duration_since(*last) >= every {
+            *last = now;
+            super::progress::eline(&format!(
+                "{}   {}",
+                self.tag(i, t),
+                super::progress::describe(p, &est)
+            ));
+        }
     }
     fn run_finished(&self, i: usize, t: &Task, r: &run::RunSummary) {
         super::progress::eline(&format!(
@@ -515,6 +583,7 @@ pub(crate) fn print_plan(tasks: &[Task]) {
 pub fn sweep(a: SweepArgs) -> Result<()> {
     let t_all = Instant::now();
     let params = a.analysis.params()?;
+    let every = progress_every(&a)?;
     let (mut spec, spec_dir) = load_spec(&a)?;
     let scale = a.scale_run.or(spec.scale_run);
     if let Some(s) = scale {
@@ -619,7 +688,13 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         command: std::env::args().collect::<Vec<_>>().join(" "),
         stop,
     };
-    let report = sweep::run_sweep(&spec, &tasks, &sweep_dir, &opts, &SweepPrinter { n })?;
+    let report = sweep::run_sweep(
+        &spec,
+        &tasks,
+        &sweep_dir,
+        &opts,
+        &SweepPrinter::new(n, every),
+    )?;
     print_report(&report, n, &sweep_dir, t_all)?;
     if a.exner && !report.interrupted && !report.summaries.is_empty() {
         super::exner::sweep_hook(&sweep_dir)?;

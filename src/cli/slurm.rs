@@ -215,7 +215,7 @@ pub fn stage(
         command: std::env::args().collect::<Vec<_>>().join(" "),
         stop: stop.clone(),
     };
-    let obs = SweepPrinter { n };
+    let obs = SweepPrinter::new(n, super::commands::progress_every(a)?);
     let again = resubmit_hint(a, sweep_dir);
     let stopped = |what: String| {
         Err(anyhow::Error::from(RunError::Interrupted).context(format!(

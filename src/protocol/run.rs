@@ -293,7 +293,11 @@ pub fn resume(
         return summary_of_finished(&cfg, dir, &manifest);
     }
     check_not_running(dir, obs)?;
-    let config_hash = checkpoint::config_hash(&cfg.to_commented_toml());
+    // the hash of config.toml as the run wrote it (the text it hashed when it
+    // started), not of this version's re-serialisation of it: a checkpoint
+    // written by an older bedload resumes in a newer one that has added
+    // config keys (with defaults), while any edit of the file is refused
+    let config_hash = checkpoint::config_hash(&text);
     let (mut st, ck_hash, ck_path) = checkpoint::read_latest(dir)?;
     if ck_hash != config_hash {
         return Err(InputError::Other(format!(

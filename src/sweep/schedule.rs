@@ -16,7 +16,7 @@ use crate::analysis::{self, Aggregate, AnalysisParams, Summary};
 use crate::engine::state::Phase;
 use crate::error::RunError;
 use crate::io::output::atomic_write;
-use crate::protocol::run::{self, Observer, RunOptions, RunSummary};
+use crate::protocol::run::{self, Observer, Progress, RunOptions, RunSummary};
 use crate::sweep::plan::{PlanState, Task};
 use crate::sweep::spec::SweepSpec;
 
@@ -46,6 +46,9 @@ pub trait SweepObserver: Sync {
     fn run_started(&self, _idx: usize, _task: &Task, _outcome: &RunOutcome, _threads: usize) {}
     /// A note of the run driver for run `idx` (e.g. the settle phase).
     fn run_note(&self, _idx: usize, _task: &Task, _msg: &str) {}
+    /// The run driver's progress report of run `idx` (as a single run's
+    /// progress bar gets it).
+    fn run_progress(&self, _idx: usize, _task: &Task, _p: &Progress) {}
     /// Run `idx` ran to its end (not called for kept runs).
     fn run_finished(&self, _idx: usize, _task: &Task, _summary: &RunSummary) {}
     /// Run `idx` is analysed; `wall_seconds` (s) covers run and analysis.
@@ -153,6 +156,9 @@ struct RunObs<'a> {
 }
 
 impl Observer for RunObs<'_> {
+    fn progress(&mut self, p: &Progress) {
+        self.obs.run_progress(self.idx, self.task, p);
+    }
     fn phase_started(&mut self, phase: Phase, _expected: f64) {
         if let (Phase::Flow, Some(sh)) = (phase, self.shared) {
             sh.set_bed_ready(self.idx);
