@@ -258,3 +258,54 @@ throttle = 1
     assert_eq!(code, 2, "{err}");
     assert!(err.contains("slurm.throttle"), "{err}");
 }
+
+/// Every example the repository ships is valid as it stands: each sweep
+/// file of examples/sweeps/ plans (`sweep --dry-run`, from the repository
+/// root as their headers say) with every run it names, and each scene of
+/// examples/scenes/ loads and checks (`config`).
+#[test]
+fn the_shipped_examples_are_valid() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = tempfile::tempdir().unwrap();
+    let mut files: Vec<_> = std::fs::read_dir(root.join("examples/sweeps"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 5, "{files:?}");
+    for f in &files {
+        let text = std::fs::read_to_string(f).unwrap();
+        let labels: Vec<&str> = text
+            .lines()
+            .filter_map(|l| l.trim().strip_prefix("label = \""))
+            .filter_map(|l| l.split('"').next())
+            .collect();
+        let dest = out.path().join(f.file_stem().unwrap());
+        let (code, _, err) = bedload(
+            &[
+                "sweep",
+                f.to_str().unwrap(),
+                "--dry-run",
+                "--out",
+                dest.to_str().unwrap(),
+            ],
+            root,
+        );
+        assert_eq!(code, 0, "{}: {err}", f.display());
+        for l in labels {
+            assert!(
+                err.contains(&format!("] run {l} ")),
+                "{}: run {l} not in the plan:\n{err}",
+                f.display()
+            );
+        }
+    }
+    for f in std::fs::read_dir(root.join("examples/scenes")).unwrap() {
+        let f = f.unwrap().path();
+        if f.extension().is_some_and(|x| x == "toml") {
+            let (code, _, err) = bedload(&["config", f.to_str().unwrap()], root);
+            assert_eq!(code, 0, "{}: {err}", f.display());
+        }
+    }
+}
