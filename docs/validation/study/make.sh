@@ -6,7 +6,8 @@
 #    analysis readings tables, a verdict per claim) from paper-full/
 #    (docs/validation/make.sh);
 # 2. the two realisations of runs 1, 3 and 7 (replicas.py);
-# 3. every run's 5-s windows against its bootstrap (windows.py);
+# 3. every run's 5-s windows against its bootstrap (windows.py), Table 2's
+#    runs and then the readings;
 # 4. the physics readings and additions on run 3 (paper-3-readings/), in
 #    units of the bootstrap error and of the run-to-run scatter
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
@@ -19,7 +20,7 @@ DOC=docs/validation.md
 [ -f "$DOC" ] || { echo "study/make.sh: run it from the repository root" >&2; exit 2; }
 sh docs/validation/make.sh "$S/paper-full"
 python3 "$S/replicas.py" "$S/replica-5998111.json" "$S/paper-full" | python3 "$S/insert.py" replicas "$DOC"
-python3 "$S/windows.py" "$S/paper-full" | python3 "$S/insert.py" windows "$DOC"
+{ python3 "$S/windows.py" "$S/paper-full"; echo; echo "The readings of run 3 (paper-3-readings/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings"; } | python3 "$S/insert.py" windows "$DOC"
 # the readings in the order of the sweep file; seed-2 is a replica (another bed)
 set --
 for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings.toml); do
