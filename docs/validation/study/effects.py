@@ -18,7 +18,10 @@ scatter measured by those pairs: sigma_d, the root mean square of the
 pairs' relative differences (a - b) / |(a + b) / 2| times the reference's
 |value|, is the standard deviation of the difference between two runs
 that differ by nothing that matters, and each effect is (x - ref) / sigma_d.
-A quantity without a pair gets no entry there.
+sigma_d is never taken below sqrt(2) times the reference's bootstrap
+standard error (the replicas show the bootstrap understates the scatter,
+and one or two pairs can fall below it by chance); a quantity without a
+pair gets that floor.
 
 usage: effects.py REF_RUN_DIR [RUN_DIR ...] [--replica LABEL=RUN_DIR ...]
                   [--pairs A.json=SWEEP_DIR] > table.md
@@ -106,18 +109,31 @@ def pairs(ref, replicas, pairs_from):
 
 def scatter_table(ref_label, ref, rows, prs):
     sig = {}
-    for k, _, _ in QUANTITIES:
+    for k, _, fmt in QUANTITIES:
         rel = [(a - b) / abs(0.5 * (a + b)) for _, q in prs if k in q for a, b in [q[k]]]
+        # the bootstrap's own standard deviation of a difference of two runs,
+        # sqrt(2) se_ref: a floor, since the replicas show the bootstrap
+        # understates the scatter (never overstates it) and few pairs can
+        # fall below it by chance
+        floor = math.sqrt(2.0) * ref[k][1]
         if rel:
-            sig[k] = (math.sqrt(sum(r * r for r in rel) / len(rel)) * abs(ref[k][0]), len(rel))
+            s = math.sqrt(sum(r * r for r in rel) / len(rel)) * abs(ref[k][0])
+            how = f"{len(rel)} pair{'s' if len(rel) > 1 else ''}"
+            if s < floor:
+                how = f"bootstrap floor; {how}: {fmt.format(s)}"
+                s = floor
+            sig[k] = (s, how)
+        else:
+            sig[k] = (floor, "bootstrap floor; no pair")
     print()
     print("In units of the run-to-run scatter: (x - " + ref_label + ") / sigma_d, with sigma_d "
           "the standard deviation of the difference between two realisations, from "
-          f"{len(prs)} pairs ({'; '.join(l for l, _ in prs)}).")
+          f"{len(prs)} pairs ({'; '.join(l for l, _ in prs)}), and never below the "
+          "bootstrap's own sqrt(2) se of the reference (the floor).")
     print()
     print("| run | " + " | ".join(n for _, n, _ in QUANTITIES) + " |")
     print("|" + "---|" * (len(QUANTITIES) + 1))
-    cells = [f"{QUANTITIES[i][2].format(sig[k][0])} ({sig[k][1]} pairs)" if k in sig else "-"
+    cells = [f"{QUANTITIES[i][2].format(sig[k][0])} ({sig[k][1]})" if k in sig else "-"
              for i, (k, _, _) in enumerate(QUANTITIES)]
     print("| sigma_d | " + " | ".join(cells) + " |")
     for label, r, _ in rows[1:]:
