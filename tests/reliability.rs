@@ -195,6 +195,11 @@ fn interrupted_and_resumed_runs_are_bit_identical() {
     assert_eq!(m.status, Status::Finished);
     assert_eq!(m.steps, sa.steps);
     assert_eq!(m.settle_time, Manifest::read(&a).unwrap().settle_time);
+    // each continuation is recorded, from the step of its checkpoint
+    assert!(Manifest::read(&a).unwrap().resumed.is_empty());
+    assert_eq!(m.resumed.len(), 2, "{:?}", m.resumed);
+    assert!(m.resumed[0].step < m.resumed[1].step, "{:?}", m.resumed);
+    assert_eq!(m.resumed[1].step, ck.step);
     assert!(!b.join("run.lock").exists());
     // a finished run: resume says so and changes nothing
     let before = tree(&b);

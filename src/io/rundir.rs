@@ -164,6 +164,25 @@ pub struct Manifest {
     /// `bedload sweep --scale-run`); the analysis marks every output with it.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scale_note: Option<String>,
+    /// Every `bedload resume` of the run, in order: which program continued
+    /// it, from which step (a run may be continued by a later version than
+    /// `git_revision`, the one that started it). Empty for a run made in one go.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed: Vec<Resumption>,
+}
+
+/// One continuation of a run from its checkpoint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Resumption {
+    /// When, RFC 3339 (UTC).
+    pub at: String,
+    /// The program's version and git revision.
+    pub version: String,
+    #[serde(default)]
+    pub git_revision: Option<String>,
+    /// The checkpoint's step, and the threads of the continuation.
+    pub step: u64,
+    pub threads: usize,
 }
 
 /// One grain class of a mixture as the manifest records it (SI units).

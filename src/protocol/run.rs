@@ -183,6 +183,7 @@ pub fn run(
         bed_source,
         scale_note: opts.scale_note.clone(),
         classes: class_info(cfg),
+        resumed: Vec::new(),
     };
     let guard = RunLock::acquire(dir).map_err(|e| RunError::io(dir.join(lock::LOCK_FILE), e))?;
     manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
@@ -326,6 +327,13 @@ pub fn resume(
     manifest.threads = opts.threads;
     manifest.steps = st.step;
     manifest.frames = st.frames;
+    manifest.resumed.push(crate::io::rundir::Resumption {
+        at: output::now_rfc3339(),
+        version: env!("CARGO_PKG_VERSION").to_string(),
+        git_revision: output::git_revision(),
+        step: st.step,
+        threads: opts.threads,
+    });
     manifest.write(dir).map_err(|e| RunError::io(dir, e))?;
     obs.note(&format!(
         "resuming from {} at step {} ({} phase, t = {:.4} s, {} frames written)",
