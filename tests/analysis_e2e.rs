@@ -208,13 +208,18 @@ fn run_analyze_and_export_vtk() {
         before
     );
     let s2 = json(&run.join("w2/summary.json"));
-    let win2: Vec<f64> = rows
-        .iter()
-        .filter(|(t, _)| *t >= 0.1 - eps && *t <= 0.15 + eps)
-        .map(|r| r.1)
-        .collect();
+    // q* of the series.csv frames in [0.1, 0.15] s at multiples of `every` s
+    let in_window = |every: f64| -> Vec<f64> {
+        rows.iter()
+            .filter(|(t, _)| *t >= 0.1 - eps && *t <= 0.15 + eps)
+            .filter(|(t, _)| ((t / every).round() * every - t).abs() <= eps)
+            .map(|r| r.1)
+            .collect()
+    };
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let win2 = in_window(1e-9);
     assert_eq!(win2.len(), 6, "frames in [0.1, 0.15]");
-    let mean2 = win2.iter().sum::<f64>() / win2.len() as f64;
+    let mean2 = mean(&win2);
     let q2 = s2["transport"]["q_star_mean"].as_f64().unwrap();
     assert!(
         (q2 - mean2).abs() <= 1e-5 * scale + 1e-12,
@@ -246,18 +251,13 @@ fn run_analyze_and_export_vtk() {
     let s3 = json(&run.join("w2s/summary.json"));
     assert_eq!(s3["params"]["frame_stride"].as_u64(), Some(2));
     let dt_out = s3["run"]["output_interval"].as_f64().unwrap();
-    let half: Vec<f64> = rows
-        .iter()
-        .filter(|(t, _)| *t >= 0.1 - eps && *t <= 0.15 + eps)
-        .filter(|(t, _)| ((t / dt_out).round() * dt_out - t).abs() <= eps)
-        .map(|r| r.1)
-        .collect();
+    let half = in_window(dt_out);
     assert_eq!(
         half.len(),
         3,
         "frames at multiples of {dt_out} s in [0.1, 0.15]"
     );
-    let mean3 = half.iter().sum::<f64>() / half.len() as f64;
+    let mean3 = mean(&half);
     let q3 = s3["transport"]["q_star_mean"].as_f64().unwrap();
     assert!(
         (q3 - mean3).abs() <= 1e-5 * scale + 1e-12,

@@ -352,6 +352,13 @@ pub fn run_status(dir: &Path) -> Result<Option<Status>> {
     }
 }
 
+/// The frames `keep` of a frame-major array of `per_frame` values a frame.
+fn frames_of<T: Copy>(v: &[T], keep: &[usize], per_frame: usize) -> Vec<T> {
+    keep.iter()
+        .flat_map(|&k| v[k * per_frame..(k + 1) * per_frame].iter().copied())
+        .collect()
+}
+
 /// A run's snapshots in memory, as f64 (F frames, N particles).
 #[derive(Debug, Clone)]
 pub struct RunData {
@@ -505,11 +512,6 @@ impl RunData {
             );
         }
         let n = self.n;
-        let pick = |v: &[f64], w: usize| -> Vec<f64> {
-            keep.iter()
-                .flat_map(|&k| v[k * n * w..(k + 1) * n * w].iter().copied())
-                .collect()
-        };
         let mut manifest = self.manifest.clone();
         manifest.output_interval = dt;
         Ok(RunData {
@@ -517,12 +519,9 @@ impl RunData {
             manifest,
             time: keep.iter().map(|&k| self.time[k]).collect(),
             n,
-            pos: pick(&self.pos, 3),
-            image: keep
-                .iter()
-                .flat_map(|&k| self.image[k * n * 2..(k + 1) * n * 2].iter().copied())
-                .collect(),
-            vel: pick(&self.vel, 3),
+            pos: frames_of(&self.pos, &keep, n * 3),
+            image: frames_of(&self.image, &keep, n * 2),
+            vel: frames_of(&self.vel, &keep, n * 3),
             diameter: self.diameter.clone(),
             fixed: self.fixed.clone(),
             class: self.class.clone(),
