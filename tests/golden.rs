@@ -76,7 +76,8 @@ label = "lo"
 set = { "flow.tau_star" = 0.15, "time.integrator" = "verlet" }
 "#;
 
-/// JSON keys that record the wall clock, the revision or the command line.
+/// JSON keys that record the wall clock, the revision, the command line or
+/// how the run was executed (threads, resumptions).
 const VOLATILE: &[&str] = &[
     "started",
     "ended",
@@ -87,6 +88,7 @@ const VOLATILE: &[&str] = &[
     "version",
     "revision",
     "program",
+    "resumed",
 ];
 
 fn strip_volatile(v: &mut serde_json::Value) {

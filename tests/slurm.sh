@@ -194,14 +194,16 @@ wait_jobs() { # JOB...: until SLURM runs none of them any more (3 min at most)
 state_of() { scontrol show job "$1" | sed -n 's/.*JobState=\([A-Z_]*\).*/\1/p' | sort -u | tr '\n' ' '; }
 
 # the comparison of tests/golden.rs: every file, sweep paths replaced by
-# <SWEEP>; JSON without the wall clock / host / command / threads fields;
+# <SWEEP>; JSON without the wall clock / host / command / threads fields
+# nor the manifest's record of resumptions (how the run was executed: the
+# SLURM run of the bed's owner resumes from its settle job's checkpoint);
 # not timing.json nor checkpoints (nor slurm/, the job scripts and logs)
 compare() { # A B [SKIP...]
     python3 - "$@" <<'EOF'
 import json, os, sys
 a, b, skip = sys.argv[1], sys.argv[2], set(sys.argv[3:])
 VOLATILE = {"started", "ended", "git_revision", "wall_seconds", "command",
-            "threads", "version", "revision", "program"}
+            "threads", "version", "revision", "program", "resumed"}
 def strip(v):
     if isinstance(v, dict):
         return {k: strip(x) for k, x in v.items() if k not in VOLATILE}
@@ -256,6 +258,10 @@ done
 grep -q "3 of 3 runs analysed" "$W"/s1/slurm/logs/aggregate-"$A".out ||
     fail "the aggregate log does not say the runs were analysed"
 compare "$W/local" "$W/s1" || fail "the SLURM sweep's outputs differ from the local sweep's"
+# the bed's owner settled in the settle job and continued in its array task:
+# its manifest records that one resumption, at the first step of the flow
+python3 -c 'import json,sys; r=json.load(open(sys.argv[1])).get("resumed",[]); sys.exit(len(r)!=1 or r[0]["step"]==0)' "$W/s1/hi/manifest.json" ||
+    fail "run hi's manifest does not record its one resumption after the settle job"
 
 say "2. a task stopped in mid-run by SIGTERM, then a resubmission"
 "$BIN" sweep "${ARGS[@]}" --out "$W/s2" --slurm >"$W/s2.log" 2>&1
