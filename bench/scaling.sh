@@ -1,9 +1,9 @@
 #!/usr/bin/env bash
-# Cost against N (docs/performance.md): the settled 3000-grain bed (in
-# Morton order) tiled
+# Cost against N (docs/performance.md): the settled 3000-grain bed tiled
 # 1x1, 2x2, 6x6 and 18x18 in x and y (3000, 12000, 108000 and 972000
-# grains; same depth; TILES sets the tilings; each tiled bed renumbered
-# along the Morton curve with bench/morton_bed.py), one
+# grains; same depth; TILES sets the tilings; each bed, the 3000-grain one
+# too, renumbered in bedload's default order, slabs one cell thick along x
+# (bench/order_bed.py ... 1; ORDER=0 for one Morton curve instead)), one
 # thread, velocity Verlet with the full fluid model. The sizes are alternated
 # ROUNDS times; prints the median particle-steps/s of each, its ratio to the
 # 3000-grain rate, and the peak memory per grain (RSS of the whole process).
@@ -12,17 +12,20 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROUNDS=${ROUNDS:-3}
+ORDER=${ORDER:-1}
 PSTEPS=${PSTEPS:-60000000}
 TILES=${TILES:-2 6 18}
 if [ -z "${BIN:-}" ]; then cargo build --release --quiet; BIN=target/release/bedload; fi
-mkdir -p target/scaling
-beds=("bench/bed-3000.csv 0.35 0.085")
+mkdir -p target/scaling/order-$ORDER
+T=target/scaling/order-$ORDER
+[ -f $T/bed-3000.csv ] || python3 bench/order_bed.py bench/bed-3000.csv 0.35 0.085 "$ORDER" $T/bed-3000.csv
+beds=("$T/bed-3000.csv 0.35 0.085")
 for k in $TILES; do
-  f=target/scaling/bed-$((3000 * k * k)).csv
-  # tiled, then renumbered along the Morton curve, as bedload numbers a
-  # bed it settles itself (settle.order = "morton")
+  f=$T/bed-$((3000 * k * k)).csv
+  # tiled, then renumbered as bedload numbers a bed it settles itself
+  # (settle.order = "slabs"; ORDER=0: "morton")
   [ -f "$f" ] || { python3 bench/tile_bed.py bench/bed-3000.csv 0.35 0.085 $k $k "$f.tiled" &&
-    python3 bench/morton_bed.py "$f.tiled" "$(python3 -c "print(0.35 * $k)")" "$(python3 -c "print(0.085 * $k)")" "$f" &&
+    python3 bench/order_bed.py "$f.tiled" "$(python3 -c "print(0.35 * $k)")" "$(python3 -c "print(0.085 * $k)")" "$ORDER" "$f" &&
     rm "$f.tiled"; }
   beds+=("$f $(python3 -c "print(0.35 * $k, 0.085 * $k)")")
 done
@@ -39,8 +42,8 @@ for r in $(seq 1 "$ROUNDS"); do
     echo "  round $r: N = $n, $steps steps: $(awk '$1 == "verlet" { print $4 }' <<< "$out") p-steps/s"
   done
 done
-for n in "${!rate[@]}"; do echo "$n ${rate[$n]}| ${rss[$n]}"; done | sort -n > target/scaling/results.txt
-python3 - target/scaling/results.txt <<'PY'
+for n in "${!rate[@]}"; do echo "$n ${rate[$n]}| ${rss[$n]}"; done | sort -n > $T/results.txt
+python3 - $T/results.txt <<'PY'
 import sys, statistics as s
 rows = []
 for line in open(sys.argv[1]):

@@ -56,13 +56,13 @@ fn settled_3000_grain_bed_has_plausible_packing_and_height() {
     assert!(s.z_bed > 0.028 && s.z_bed < 0.038, "z_bed = {}", s.z_bed);
 }
 
-/// `settle.order`: the Morton renumbering of the settled grains is only a
-/// renumbering. The settle phase runs in the fill's order either way, so
-/// the `morton` bed holds exactly the rows of the `fill` bed, byte for
-/// byte, and in the order of the Morton curve (cells of the largest
-/// diameter): sorting it again leaves it as it is.
+/// `settle.order`: the slab and Morton renumberings of the settled grains
+/// are only renumberings. The settle phase runs in the fill's order either
+/// way, so each bed holds exactly the rows of the `fill` bed, byte for
+/// byte, and in the order it names (cells of the largest diameter): sorting
+/// it again leaves it as it is.
 #[test]
-fn the_morton_order_renumbers_the_settled_bed_and_changes_nothing_else() {
+fn each_bed_order_renumbers_the_settled_bed_and_changes_nothing_else() {
     let bed_of = |order: &str| {
         let dir = tempfile::tempdir().unwrap();
         let cfg = Config::load(
@@ -89,20 +89,37 @@ fn the_morton_order_renumbers_the_settled_bed_and_changes_nothing_else() {
         )
     };
     let (fill, _) = bed_of("fill");
-    let (morton, set) = bed_of("morton");
-    assert_ne!(fill, morton, "the order changed");
     let rows = |t: &str| {
         let mut v: Vec<String> = t.lines().map(String::from).collect();
         v.sort();
         v
     };
-    assert_eq!(rows(&fill), rows(&morton), "the same grains, rows moved");
-    let cell = set.diameter.iter().cloned().fold(0.0, f64::max);
-    let order = bedload::engine::neighbor::morton_order(&set.pos, cell, 0.06, 0.04);
-    assert!(
-        order.iter().enumerate().all(|(k, &i)| k == i),
-        "in curve order"
-    );
+    type Order = fn(&[glam::DVec3], f64, f64, f64) -> Vec<usize>;
+    let orders: [(&str, Order); 2] = [
+        ("morton", bedload::engine::neighbor::morton_order),
+        ("slabs", bedload::engine::neighbor::slab_order),
+    ];
+    let mut beds = vec![];
+    for (name, order_of) in orders {
+        let (bed, set) = bed_of(name);
+        assert_ne!(fill, bed, "{name}: the order changed");
+        assert_eq!(
+            rows(&fill),
+            rows(&bed),
+            "{name}: the same grains, rows moved"
+        );
+        let cell = set.diameter.iter().cloned().fold(0.0, f64::max);
+        let order = order_of(&set.pos, cell, 0.06, 0.04);
+        assert!(
+            order.iter().enumerate().all(|(k, &i)| k == i),
+            "{name}: in its order"
+        );
+        beds.push(bed);
+    }
+    assert_ne!(beds[0], beds[1], "slabs are not the Morton curve");
+    // slabs are the default
+    let cfg = Config::load("demo", &[]).unwrap();
+    assert_eq!(cfg.settle.order, bedload::config::BedOrder::Slabs);
 }
 
 /// A settled scene keeps the order its file gives, whatever `settle.order`

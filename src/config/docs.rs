@@ -233,7 +233,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "settle.order",
-        "grain order of the settled bed: morton (space-filling curve, faster) or fill",
+        "grain order of the settled bed: slabs (one cell thick across the longer side, each along a Morton curve; fastest), morton (one Morton curve) or fill",
     ),
     ("neighbor", "cell list + Verlet list"),
     (

@@ -337,12 +337,16 @@ pub struct Settle {
     /// Fix every particle touching the wall after settling.
     pub roughen: bool,
     /// The order of the grains in the settled bed (`bed.csv` and every
-    /// output): `morton` renumbers them along a Morton (Z-order) curve of
-    /// their positions after settling, so that neighbours in space are
-    /// neighbours in memory (faster; docs/performance.md); `fill` keeps the
-    /// fill's order (largest first), which is what bedload did until
-    /// 2026-12-18 (it reproduces those runs bit for bit). Only a random
-    /// fill is renumbered: a given bed or scene keeps its order.
+    /// output), so that neighbours in space are neighbours in memory
+    /// (faster; docs/performance.md): `slabs` (the default) renumbers them
+    /// after settling in slabs one cell thick across the bed's longer
+    /// side, each along a Morton curve of the other two directions;
+    /// `morton` along a Morton (Z-order) curve of the whole bed (the
+    /// default from 2026-12-18 to 2026-12-19; as fast on a paper-size bed,
+    /// 0.79x the slabs' speed on a bed of a million grains); `fill` keeps
+    /// the fill's order (largest first), which is what bedload did until
+    /// 2026-12-18. Each reproduces the runs made with it bit for bit. Only a
+    /// random fill is renumbered: a given bed or scene keeps its order.
     pub order: BedOrder,
 }
 
@@ -350,6 +354,11 @@ pub struct Settle {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum BedOrder {
+    /// In slabs one cell (the largest diameter) thick across the longer
+    /// horizontal side, in order along it; within a slab along the Morton
+    /// curve of the other horizontal and the vertical cell index; ties by
+    /// fill order.
+    Slabs,
     /// Along a Morton curve of the settled positions (cells of the largest
     /// diameter), ties by fill order.
     Morton,
@@ -612,7 +621,7 @@ impl Default for Settle {
             min_time: 0.2,
             max_time: 5.0,
             roughen: true,
-            order: BedOrder::Morton,
+            order: BedOrder::Slabs,
         }
     }
 }

@@ -335,38 +335,102 @@ fn wrap(c: i64, n: i64) -> (i64, i64) {
     }
 }
 
+/// 21 bits of a cell index spread to every third bit of a u64.
+fn spread(v: u64) -> u64 {
+    let mut x = v & 0x1f_ffff;
+    x = (x | x << 32) & 0x001f_0000_0000_ffff;
+    x = (x | x << 16) & 0x001f_0000_ff00_00ff;
+    x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
+    x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
+    x = (x | x << 2) & 0x1249_2492_4924_9249;
+    x
+}
+
+/// The cell indices (x, y, z) of a position in cubic cells of side `cell`
+/// (m) of the periodic box `lx` x `ly` (m; x, y wrapped into it, z counted
+/// from 0).
+fn cell_of(p: DVec3, cell: f64, lx: f64, ly: f64) -> (u64, u64, u64) {
+    let index = |v: f64| ((v / cell).floor().max(0.0) as u64).min(0x1f_ffff);
+    (
+        index(p.x.rem_euclid(lx)),
+        index(p.y.rem_euclid(ly)),
+        index(p.z),
+    )
+}
+
+/// The particles sorted by `key(cell indices)`, ties by index: `order[k]`
+/// is the particle that comes k-th, a pure function of the positions.
+fn order_by<K: Ord>(
+    pos: &[DVec3],
+    cell: f64,
+    lx: f64,
+    ly: f64,
+    key: impl Fn((u64, u64, u64)) -> K,
+) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    order.sort_by_cached_key(|&i| (key(cell_of(pos[i], cell, lx, ly)), i));
+    order
+}
+
 /// The order of the particles at `pos` along a Morton (Z-order) curve of
-/// cubic cells of side `cell` (m) in the periodic box `lx` x `ly` (m;
+/// cubic cells of side `cell` (m) in the periodic box `lx` x `ly` (m; x and y
 /// positions are wrapped into it, z is counted from 0): `order[k]` is the
 /// particle that comes k-th. Particles in one cell keep their index order,
 /// so the order is a pure function of the positions and indices. Renumbering
 /// a bed in this order puts grains that are close in space close in memory
 /// (`settle.order = "morton"`).
 pub fn morton_order(pos: &[DVec3], cell: f64, lx: f64, ly: f64) -> Vec<usize> {
-    // 21 bits of a cell index spread to every third bit of a u64
-    fn spread(v: u64) -> u64 {
-        let mut x = v & 0x1f_ffff;
-        x = (x | x << 32) & 0x001f_0000_0000_ffff;
-        x = (x | x << 16) & 0x001f_0000_ff00_00ff;
-        x = (x | x << 8) & 0x100f_00f0_0f00_f00f;
-        x = (x | x << 4) & 0x10c3_0c30_c30c_30c3;
-        x = (x | x << 2) & 0x1249_2492_4924_9249;
-        x
-    }
-    let cell_index = |v: f64| ((v / cell).floor().max(0.0) as u64).min(0x1f_ffff);
-    let key = |p: DVec3| {
-        spread(cell_index(p.x.rem_euclid(lx)))
-            | spread(cell_index(p.y.rem_euclid(ly))) << 1
-            | spread(cell_index(p.z)) << 2
-    };
-    let mut order: Vec<usize> = (0..pos.len()).collect();
-    order.sort_by_key(|&i| (key(pos[i]), i));
-    order
+    order_by(pos, cell, lx, ly, |(x, y, z)| {
+        spread(x) | spread(y) << 1 | spread(z) << 2
+    })
+}
+
+/// The order of the particles at `pos` in slabs one cell (`cell`, m) thick
+/// across the longer horizontal side of the periodic box `lx` x `ly` (m):
+/// the slabs in order along that side, and within a slab the Morton curve
+/// of the other two cell indices (the other horizontal one lowest, then z);
+/// particles in one cell keep their index order (`settle.order = "slabs"`).
+/// A grain's neighbours then lie in its own slab and the two beside it, a
+/// few hundred kilobytes of memory however long the bed, where a Morton
+/// curve over a bed many times longer than wide jumps far at the edges of
+/// its large blocks (docs/performance.md, "Cost against N").
+pub fn slab_order(pos: &[DVec3], cell: f64, lx: f64, ly: f64) -> Vec<usize> {
+    order_by(pos, cell, lx, ly, |(x, y, z)| {
+        let (slab, across) = if lx >= ly { (x, y) } else { (y, x) };
+        (slab, spread(across) | spread(z) << 1)
+    })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Slabs one cell thick across the longer side come in order along it,
+    /// and within a slab the cells follow the Z curve of (across, z);
+    /// a box wider than long is cut across y instead.
+    #[test]
+    fn slab_order_visits_slabs_then_the_z_curve_within() {
+        let c = 0.01;
+        let at = |x: f64, y: f64, z: f64| DVec3::new((x + 0.5) * c, (y + 0.5) * c, (z + 0.5) * c);
+        // (x, y, z) cells -> rank, in a box 4 cells long and 2 wide
+        let pts = [
+            (at(1.0, 0.0, 0.0), 4),
+            (at(0.0, 1.0, 1.0), 3),
+            (at(0.0, 0.0, 0.0), 0),
+            (at(0.0, 1.0, 0.0), 1),
+            (at(0.0, 0.0, 1.0), 2),
+            (at(3.0, 1.0, 0.0), 7),
+            (at(-1.0, 0.0, 0.0), 6), // wraps to x = 3
+            (at(1.0, 0.0, 0.0) + DVec3::new(1e-4, 0.0, 0.0), 5),
+        ];
+        let pos: Vec<DVec3> = pts.iter().map(|p| p.0).collect();
+        let order = slab_order(&pos, c, 4.0 * c, 2.0 * c);
+        let ranks: Vec<usize> = order.iter().map(|&i| pts[i].1).collect();
+        assert_eq!(ranks, (0..pts.len()).collect::<Vec<_>>());
+        // the same box turned by 90 degrees: slabs across y
+        let turned: Vec<DVec3> = pos.iter().map(|p| DVec3::new(p.y, p.x, p.z)).collect();
+        assert_eq!(slab_order(&turned, c, 2.0 * c, 4.0 * c), order);
+    }
 
     /// The eight cells of a 2x2x2 block come in Z order (x fastest, then y,
     /// then z), the next block in x after them, particles sharing a cell in

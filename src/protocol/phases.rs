@@ -6,7 +6,7 @@
 //! uninterrupted one bit for bit.
 
 use crate::config::{BedOrder, Config};
-use crate::engine::neighbor::morton_order;
+use crate::engine::neighbor::{morton_order, slab_order};
 use crate::engine::stage::StageTimes;
 use crate::engine::state::{Phase, State};
 use crate::engine::stepper::Stepper;
@@ -100,8 +100,8 @@ pub(crate) fn run_phases(
         settle(ses, st, &mut stepper, manifest, obs, resumed)?;
         roughen(cfg, st, &mut stepper, manifest, obs);
         // a random fill only: the grains of a scene keep the ids it gave
-        if cfg.settle.order == BedOrder::Morton && cfg.particles.initial.is_empty() {
-            renumber_morton(cfg, st, &mut stepper, obs);
+        if cfg.settle.order != BedOrder::Fill && cfg.particles.initial.is_empty() {
+            renumber(cfg, st, &mut stepper, obs);
         }
         save_bed(ses, st)?;
         // Start the flow from exactly what bed.csv holds (wrapped positions,
@@ -237,20 +237,26 @@ fn roughen(
     ));
 }
 
-/// Renumber the settled grains along a Morton curve of their positions
-/// (`settle.order = "morton"`), in cells of the largest diameter, so that
-/// grains close in space are close in memory. The history is dropped first:
-/// the flow starts from what `bed.csv` holds, without it.
-fn renumber_morton(cfg: &Config, st: &mut State, stepper: &mut Stepper, obs: &mut dyn Observer) {
+/// Renumber the settled grains in the order `settle.order` names (slabs or
+/// a Morton curve of their positions, in cells of the largest diameter), so
+/// that grains close in space are close in memory. The history is dropped
+/// first: the flow starts from what `bed.csv` holds, without it.
+fn renumber(cfg: &Config, st: &mut State, stepper: &mut Stepper, obs: &mut dyn Observer) {
     st.contacts.clear();
     st.rolling.clear();
     let cell = 2.0 * st.radius.iter().cloned().fold(0.0, f64::max);
-    let order = morton_order(&st.pos, cell, cfg.domain.lx, cfg.domain.ly);
+    let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
+    let (order, what) = match cfg.settle.order {
+        BedOrder::Slabs => (slab_order(&st.pos, cell, lx, ly), "in slabs"),
+        _ => (morton_order(&st.pos, cell, lx, ly), "along a Morton curve"),
+    };
     st.permute(&order);
     stepper.set_properties(st);
     stepper.nl = Default::default();
     stepper.force_rebuild = true;
-    obs.note("grains renumbered along a Morton curve of the settled bed (settle.order)");
+    obs.note(&format!(
+        "grains of the settled bed renumbered {what} (settle.order)"
+    ));
 }
 
 /// Save the bed as `bed.csv` (reusable by other runs).
