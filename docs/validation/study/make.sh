@@ -21,15 +21,19 @@ DOC=docs/validation.md
 sh docs/validation/make.sh "$S/paper-full"
 python3 "$S/replicas.py" "$S/replica-5998111.json" "$S/paper-full" | python3 "$S/insert.py" replicas "$DOC"
 { python3 "$S/windows.py" "$S/paper-full"; echo; echo "The readings of run 3 (paper-3-readings/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings"; } | python3 "$S/insert.py" windows "$DOC"
-# the readings in the order of the sweep file; seed-2 is a replica (another bed)
+# the readings in the order of the sweep file; two are replicas of run 3,
+# other realisations of the same physics: seed-2 (another bed) and
+# frames-10ms (frames every 10 ms, which changes the bits: docs/analysis.md)
+REPLICAS="seed-2 frames-10ms"
 set --
+REP=
 for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings.toml); do
     [ -f "$S/paper-3-readings/$l/analysis/summary.json" ] || continue
-    [ "$l" = seed-2 ] && continue
-    set -- "$@" "$S/paper-3-readings/$l"
+    case " $REPLICAS " in
+    *" $l "*) REP="$REP --replica $l=$S/paper-3-readings/$l" ;;
+    *) set -- "$@" "$S/paper-3-readings/$l" ;;
+    esac
 done
-REP=
-[ -f "$S/paper-3-readings/seed-2/analysis/summary.json" ] && REP="--replica seed-2=$S/paper-3-readings/seed-2"
 # shellcheck disable=SC2086
 python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
     | python3 "$S/insert.py" readings "$DOC"
