@@ -87,6 +87,18 @@ pub(crate) struct Kinematics<'a> {
     pub fluctuation: &'a [DVec3],
 }
 
+/// The state a force evaluation reads, with the velocities writable for
+/// the velocity-Verlet half kick that the gather can end with.
+pub(crate) struct Motion<'a> {
+    pub pos: &'a [DVec3],
+    pub vel: &'a mut [DVec3],
+    pub omega: &'a mut [DVec3],
+    pub radius: &'a [f64],
+    pub fixed: &'a [bool],
+    /// Fluctuating fluid velocities, m/s (empty without turbulence).
+    pub fluctuation: &'a [DVec3],
+}
+
 /// A touching contact: advance its spring as `mode` says, evaluate the
 /// law for overlap `delta` (m), normal `n`, normal and tangential relative
 /// velocities `vn` (m/s) and `vt` (m/s), and record the RK4 history.
@@ -355,19 +367,40 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         }
     }
 
-    /// Evaluate all forces and torques at the kinematic state `k`, advancing
-    /// the contact history as `mode` says.
+    /// Evaluate all forces and torques at the state `m`, advancing the
+    /// contact history as `mode` says. With `kick = Some(dt/2)` each free
+    /// particle's gather ends with the velocity-Verlet half kick
+    /// `v += dt/2 F/m'`, `omega += dt/2 T/I` (the operations of
+    /// `Stepper::kick_drift`, so the same bits, in one pass over the grains
+    /// fewer).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn eval(
         &mut self,
-        k: &Kinematics,
+        m: Motion,
         contacts: &mut ContactHistory,
         rolling_history: &mut ContactHistory,
         flow: FlowState,
         mode: SpringMode,
+        kick: Option<f64>,
         force: &mut [DVec3],
         torque: &mut [DVec3],
     ) -> StepStats {
+        let Motion {
+            pos,
+            vel,
+            omega,
+            radius,
+            fixed,
+            fluctuation,
+        } = m;
+        let k = &Kinematics {
+            pos,
+            vel: &*vel,
+            omega: &*omega,
+            radius,
+            fixed,
+            fluctuation,
+        };
         self.fluid_stage(k, flow);
         let t0 = Instant::now();
         let (npairs_touch, max_pair) = self.pair_stage(k, &mut contacts.springs, mode);
@@ -395,16 +428,19 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             self.no_rolling.resize(force.len(), DVec3::ZERO);
             &mut self.no_rolling
         };
+        let (inv_mt, inv_i) = (&props.inv_mt, &props.inv_i);
         let (wall_touch, max_wall) = force
             .par_iter_mut()
             .zip(torque.par_iter_mut())
             .zip(contacts.wall.par_iter_mut())
             .zip(self.rk_wall.par_iter_mut())
             .zip(wall_rolling.par_iter_mut())
+            .zip(vel.par_iter_mut())
+            .zip(omega.par_iter_mut())
             .enumerate()
             .with_min_len(256)
-            .map(|(i, ((((f, t), ws), rw), sp))| {
-                if k.fixed[i] {
+            .map(|(i, ((((((f, t), ws), rw), sp), v), om))| {
+                if fixed[i] {
                     *f = DVec3::ZERO;
                     *t = DVec3::ZERO;
                     return (0usize, 0.0f64);
@@ -420,7 +456,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     fs -= o.f;
                     cs += o.c;
                 }
-                let r = k.radius[i];
+                let r = radius[i];
                 let mut tq = r * cs;
                 if rolling.is_some() {
                     for m in &roll_out[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
@@ -432,10 +468,10 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 }
                 let mut touch = (0usize, 0.0f64);
                 if wall {
-                    let delta = r - k.pos[i].z;
+                    let delta = r - pos[i].z;
                     if delta > 0.0 {
                         let n = DVec3::Z;
-                        let v_rel = k.vel[i] - (r * k.omega[i]).cross(n);
+                        let v_rel = *v - (r * *om).cross(n);
                         let vn = v_rel.z;
                         let vt = DVec3::new(v_rel.x, v_rel.y, 0.0);
                         let h = hist_for(mode, rw);
@@ -443,7 +479,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                         fs += cf.force;
                         tq += r * cf.ft.cross(n);
                         if let Some(roll) = rolling {
-                            let w = k.omega[i];
+                            let w = *om;
                             let c = RollingContact {
                                 fn_mag: cf.force.z,
                                 kn: 1.5 * props.wall[i].kn * delta.sqrt(),
@@ -471,6 +507,10 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 }
                 *f = fs;
                 *t = tq;
+                if let Some(hdt) = kick {
+                    *v += hdt * inv_mt[i] * fs;
+                    *om += hdt * inv_i[i] * tq;
+                }
                 touch
             })
             .reduce(|| (0, 0.0), |a, b| (a.0 + b.0, a.1.max(b.1)));

@@ -20,7 +20,7 @@
 
 use crate::config::{Config, IntegratorKind};
 use crate::engine::fluid::{FluidForcing, LogLawFlow};
-use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
+use crate::engine::forces::{Motion, PairOut, Rk4Hist, SpringMode};
 use crate::engine::forcing::{Forcing, ParticleConstants};
 use crate::engine::kernel::KernelPath;
 use crate::engine::neighbor::{Geometry, NeighborList};
@@ -312,11 +312,12 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     /// (fills `state.force`/`state.torque`; used at the start of a phase).
     pub fn init_forces(&mut self, state: &mut State) -> StepStats {
         self.maybe_rebuild(state);
-        self.eval_state(state, SpringMode::Verlet(0.0))
+        self.eval_state(state, SpringMode::Verlet(0.0), None)
     }
 
-    /// Forces of `state` into `state.force` and `state.torque`.
-    fn eval_state(&mut self, state: &mut State, mode: SpringMode) -> StepStats {
+    /// Forces of `state` into `state.force` and `state.torque`, then the
+    /// half kick `kick = Some(dt/2)` with them (see `eval`).
+    fn eval_state(&mut self, state: &mut State, mode: SpringMode, kick: Option<f64>) -> StepStats {
         let State {
             pos,
             vel,
@@ -331,7 +332,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             fluctuation,
             ..
         } = state;
-        let k = Kinematics {
+        let m = Motion {
             pos,
             vel,
             omega,
@@ -339,7 +340,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             fixed,
             fluctuation,
         };
-        self.eval(&k, contacts, rolling, *flow, mode, force, torque)
+        self.eval(m, contacts, rolling, *flow, mode, kick, force, torque)
     }
 
     /// Advance one time step.
@@ -366,9 +367,9 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     }
 
     /// Velocity Verlet half kick of every free particle, `v += dt/2 F/m'`,
-    /// `omega += dt/2 T/I` with the state's force and torque, followed (if
-    /// `drift`) by the drift `x += dt v`.
-    fn half_kick(&mut self, state: &mut State, drift: bool) {
+    /// `omega += dt/2 T/I` with the state's force and torque, followed by
+    /// the drift `x += dt v` (the second half kick is the gather's: `eval`).
+    fn kick_drift(&mut self, state: &mut State) {
         let t0 = Instant::now();
         let (inv_mt, inv_i) = (&self.props.inv_mt, &self.props.inv_i);
         let (dt, hdt) = (self.dt, 0.5 * self.dt);
@@ -387,19 +388,18 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 }
                 *v += hdt * inv_mt[k] * *f;
                 *w += hdt * inv_i[k] * *t;
-                if drift {
-                    *p += dt * *v;
-                }
+                *p += dt * *v;
             });
         self.times.add(Stage::Integrate, t0.elapsed());
     }
 
+    /// Half kick and drift, forces, and the second half kick, done by the
+    /// gather of the force evaluation as it finishes each grain (the
+    /// Contacts stage's time includes it).
     fn step_verlet(&mut self, state: &mut State) -> StepStats {
-        self.half_kick(state, true);
+        self.kick_drift(state);
         self.maybe_rebuild(state);
-        let stats = self.eval_state(state, SpringMode::Verlet(self.dt));
-        self.half_kick(state, false);
-        stats
+        self.eval_state(state, SpringMode::Verlet(self.dt), Some(0.5 * self.dt))
     }
 
     /// One RK4 stage's update: accumulate the stage derivative with weight
@@ -470,20 +470,21 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         for (s, &(mode, w, next)) in stages.iter().enumerate() {
             let mut sf = std::mem::take(&mut self.sf);
             let mut st = std::mem::take(&mut self.st);
-            let k = Kinematics {
+            let m = Motion {
                 pos: &state.pos,
-                vel: &state.vel,
-                omega: &state.omega,
+                vel: &mut state.vel,
+                omega: &mut state.omega,
                 radius: &state.radius,
                 fixed: &state.fixed,
                 fluctuation: &state.fluctuation,
             };
             let st_s = self.eval(
-                &k,
+                m,
                 &mut state.contacts,
                 &mut state.rolling,
                 state.flow,
                 mode,
+                None,
                 &mut sf,
                 &mut st,
             );
