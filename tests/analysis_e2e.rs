@@ -227,6 +227,54 @@ fn run_analyze_and_export_vtk() {
     );
     assert!(!run.join("w2/fig3a_q_star.png").exists());
 
+    // the fluid stationary test (u_x < u_f): the run's frames carry the
+    // tracker's z_bed of the series.csv row at each frame's time, the
+    // manifest its log law; without them the analysis refuses, naming why
+    let data = bedload::io::rundir::RunData::load(&run).unwrap();
+    assert!(data.has_fluid_profile());
+    let z_of: Vec<(f64, f64)> = std::fs::read_to_string(run.join("series.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let c: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            (c[0], c[3])
+        })
+        .collect();
+    for (k, &t) in data.time.iter().enumerate() {
+        let row = z_of.iter().find(|r| (r.0 - t).abs() <= 1e-6).unwrap();
+        assert_eq!(data.z_bed[k], row.1, "frame {k} at t = {t}");
+    }
+    let (code, _, err) = bedload(
+        &[
+            "analyze",
+            "run",
+            "--entrain-dt",
+            "0.03",
+            "--stationary",
+            "fluid",
+            "--no-figures",
+            "--out",
+            "run/wf",
+        ],
+        d,
+    );
+    assert_eq!(code, 0, "analyze --stationary fluid failed: {err}");
+    let sf = json(&run.join("wf/summary.json"));
+    assert_eq!(sf["params"]["stationary"].as_str(), Some("fluid"));
+    let mut no_series = data.clone();
+    no_series.z_bed.clear();
+    let params = bedload::analysis::summary::AnalysisParams {
+        stationary: bedload::analysis::summary::Stationary::Fluid,
+        entrain_dt: 0.03,
+        ..Default::default()
+    };
+    let e = bedload::analysis::single::analyze_data_to(&no_series, &params, &d.join("nf"))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("series.csv") && e.contains("z1_d50"), "{e}");
+    assert!(!d.join("nf").exists(), "nothing written");
+
     // one frame in two: eq. 14 over the frames at multiples of 2 output
     // intervals in the same window (0.10, 0.12, 0.14 s)
     let (code, _, err) = bedload(

@@ -109,7 +109,7 @@ pub fn entrainment_events_read(
     let f = run.frames();
     let last = f.saturating_sub(lag); // frames k < last have k + lag < f
     let mut events = Vec::new();
-    let still = |k: usize, p: usize| reading.stationary.holds(run.vel_at(k, p), u_th);
+    let still = |k: usize, p: usize| reading.stationary.holds_at(run, k, p, u_th);
     for p in 0..run.n {
         if run.fixed[p] {
             continue;

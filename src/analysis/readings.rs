@@ -63,6 +63,9 @@ pub fn variants(base: &AnalysisParams) -> Vec<(String, AnalysisParams)> {
     with("stationary = speed < u_th", &|p| {
         p.stationary = Stationary::Speed
     });
+    with("stationary = u_x < u_f (fluid)", &|p| {
+        p.stationary = Stationary::Fluid
+    });
     with("entrainment test = path length", &|p| {
         p.entrain_test = EntrainTest::Path
     });
@@ -120,11 +123,16 @@ pub fn reading_row(run: &RunData, name: &str, params: &AnalysisParams) -> Result
     })
 }
 
-/// Every reading of [`variants`] on `run`, and for a run written more
-/// often than the paper's 50 ms (e.g. every 10 ms), the same run read at
-/// 50-ms frames ([`paper_frame_stride`]).
+/// Every reading of [`variants`] on `run` (the fluid stationary test only
+/// where the run has its flow profile, [`RunData::has_fluid_profile`]),
+/// and for a run written more often than the paper's 50 ms (e.g. every
+/// 10 ms), the same run read at 50-ms frames ([`paper_frame_stride`]).
 pub fn readings(run: &RunData, base: &AnalysisParams) -> Result<Vec<ReadingRow>> {
     let mut v = variants(base);
+    // the fluid stationary test needs the flow's profile (series.csv)
+    if !run.has_fluid_profile() {
+        v.retain(|(_, p)| p.stationary != Stationary::Fluid);
+    }
     let oi = run.manifest.output_interval * base.frame_stride.max(1) as f64;
     if let Some(k) = paper_frame_stride(oi) {
         let mut p = base.clone();

@@ -87,6 +87,12 @@ pub(crate) fn resolve_window(
     if run.frames() == 0 {
         bail!("{}: the snapshots hold no frames", run.dir.display());
     }
+    if params.stationary == super::summary::Stationary::Fluid && !run.has_fluid_profile() {
+        bail!(
+            "{}: the stationary test `fluid` (u_x < u_f) needs the flow's log law and zero plane: `kappa`, `ks_d50` and `z1_d50` in manifest.json (runs since 2026-12-15) and a series.csv row at every frame's time; use `ux` or `speed` for this run",
+            run.dir.display()
+        );
+    }
     let t_start = params.t_start.unwrap_or(m.spinup);
     let window = params.window.unwrap_or(m.duration);
     let t_end = t_start + window;

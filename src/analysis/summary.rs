@@ -9,6 +9,7 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use super::stats::{GaussianFit, Histogram, LaplaceFit, MeanStd};
+use crate::io::rundir::RunData;
 
 /// Which point of a particle gives its entrainment height.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
@@ -63,16 +64,31 @@ pub enum Stationary {
     Ux,
     /// Speed below the threshold, |u| < u_th.
     Speed,
+    /// Streamwise velocity below the mean fluid velocity at the grain's
+    /// centre, u_x < u_f(z) (the bed tracker's test, `flow.tracker =
+    /// "fluid"`; the log law of the run with the zero plane of each frame).
+    Fluid,
 }
 
 impl Stationary {
-    /// Whether velocity `v` (m/s) is stationary below `u_th` (m/s).
+    /// Whether velocity `v` (m/s) is stationary below `u_th` (m/s), with
+    /// `u_f` the fluid velocity at the grain (m/s, asked only by
+    /// [`Stationary::Fluid`]).
     #[inline]
-    pub fn holds(self, v: [f64; 3], u_th: f64) -> bool {
+    pub fn holds(self, v: [f64; 3], u_th: f64, u_f: impl FnOnce() -> f64) -> bool {
         match self {
             Stationary::Ux => v[0] < u_th,
             Stationary::Speed => (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt() < u_th,
+            Stationary::Fluid => v[0] < u_f(),
         }
+    }
+
+    /// Whether particle `p` of `run` is stationary at frame `k`.
+    #[inline]
+    pub fn holds_at(self, run: &RunData, k: usize, p: usize, u_th: f64) -> bool {
+        self.holds(run.vel_at(k, p), u_th, || {
+            run.fluid_velocity_at(k, run.pos_at(k, p)[2])
+        })
     }
 }
 

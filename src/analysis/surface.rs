@@ -75,7 +75,7 @@ pub fn bed_surface_read(
             if run.fixed[p] {
                 continue;
             }
-            if !still.holds(run.vel_at(k, p), u_th) {
+            if !still.holds_at(run, k, p, u_th) {
                 continue;
             }
             let x = run.pos_at(k, p);

@@ -119,6 +119,7 @@ fn trajectories_at(dt: f64, f: usize) -> RunData {
         diameter: vec![D50; n],
         fixed: vec![false, false, true, false],
         class: Vec::new(),
+        z_bed: Vec::new(),
     }
 }
 
@@ -701,6 +702,49 @@ fn readings_of_the_event_height_and_the_tests() {
     assert!(0.3 >= u_th);
     assert_eq!(who(&path), vec![(0, 1), (1, 15), (1, 55)]);
     // the speed test: a grain moving fast across the flow is not stationary
-    assert!(Stationary::Ux.holds([0.0, 2.0 * u_th, 0.0], u_th));
-    assert!(!Stationary::Speed.holds([0.0, 2.0 * u_th, 0.0], u_th));
+    let no_fluid = || unreachable!("only the fluid test asks for u_f");
+    assert!(Stationary::Ux.holds([0.0, 2.0 * u_th, 0.0], u_th, no_fluid));
+    assert!(!Stationary::Speed.holds([0.0, 2.0 * u_th, 0.0], u_th, no_fluid));
+}
+
+/// `--stationary fluid`: u_x < u_f(z), the run's log law at the grain's
+/// centre with each frame's zero plane z_bed - z1 d50. Particle 3 sits at
+/// z = 30 mm; with z_bed = 30 mm and z1 = 2 d50 it is 2 d50 above the zero
+/// plane, where u_f = u_tau/kappa ln((2 + 3.5/30)/(3.5/30)) = u_tau/kappa
+/// ln 18.14; one frame later the bed has risen by 1 d50 and u_f = u_tau/kappa
+/// ln 9.57, 0.78 of it (0.7794). A grain at 0.9 of the first u_f is stationary at
+/// the first frame and moving at the second. Without the profile (an old
+/// manifest, no series.csv) u_f is NaN and no grain is stationary by it.
+#[test]
+fn the_fluid_stationary_test_uses_the_log_law_at_each_frames_zero_plane() {
+    use crate::analysis::summary::Stationary;
+    let mut run = trajectories_at(0.05, 2);
+    assert!(!run.has_fluid_profile());
+    assert!(run.fluid_velocity_at(0, 0.03).is_nan());
+    run.manifest.kappa = Some(0.41);
+    run.manifest.ks_d50 = Some(3.5);
+    run.manifest.z1_d50 = Some(2.0);
+    run.z_bed = vec![0.03, 0.03 + D50];
+    assert!(run.has_fluid_profile());
+    let a = run.manifest.u_tau / 0.41;
+    let z0: f64 = 3.5 / 30.0;
+    let uf = [a * ((2.0 + z0) / z0).ln(), a * ((1.0 + z0) / z0).ln()];
+    let z = run.pos_at(0, 3)[2];
+    assert_eq!(z, 0.03);
+    for k in 0..2 {
+        let got = run.fluid_velocity_at(k, z);
+        assert!(
+            (got - uf[k]).abs() <= 1e-12 * uf[k],
+            "frame {k}: {got} against {}",
+            uf[k]
+        );
+        run.vel[(k * run.n + 3) * 3] = 0.9 * uf[0];
+    }
+    assert!((uf[1] / uf[0] - 0.779).abs() < 1e-3);
+    assert!(Stationary::Fluid.holds_at(&run, 0, 3, 0.0));
+    assert!(!Stationary::Fluid.holds_at(&run, 1, 3, 1e9));
+    // below the zero plane the fluid is still: nothing is slower than it
+    assert_eq!(run.fluid_velocity_at(0, 0.03 - 3.0 * D50), 0.0);
+    run.z_bed.clear();
+    assert!(!Stationary::Fluid.holds_at(&run, 0, 3, 1e9));
 }

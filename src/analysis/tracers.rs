@@ -374,6 +374,7 @@ mod tests {
             diameter: vec![D; 6],
             fixed: vec![false, false, false, false, false, true],
             class: Vec::new(),
+            z_bed: Vec::new(),
         };
         let p = TracerParams {
             mark_time: 0.0,

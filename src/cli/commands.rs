@@ -56,6 +56,9 @@ pub enum StationaryArg {
     Ux,
     /// |u| < u_th
     Speed,
+    /// u_x < u_f, the log-law fluid velocity at the grain's centre with the
+    /// frame's zero plane (the bed tracker's test; needs series.csv)
+    Fluid,
 }
 
 /// Entrainment test over the look-ahead.
@@ -219,6 +222,7 @@ impl AnalysisArgs {
             stationary: match self.stationary {
                 StationaryArg::Ux => Stationary::Ux,
                 StationaryArg::Speed => Stationary::Speed,
+                StationaryArg::Fluid => Stationary::Fluid,
             },
             entrain_test: match self.entrain_test {
                 EntrainTestArg::Net => EntrainTest::Net,

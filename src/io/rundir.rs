@@ -383,6 +383,32 @@ pub struct RunData {
     /// Grain class of each particle (`snapshots/class.npy`), N; empty for a
     /// one-material bed.
     pub class: Vec<u8>,
+    /// The bed tracker's z_bed (m) at each frame, from the `series.csv` row
+    /// at the frame's time, length F; empty when `series.csv` is missing or
+    /// has no row at some frame's time. With the manifest's `z1_d50` it
+    /// gives the flow's zero plane, for [`RunData::fluid_velocity_at`].
+    pub z_bed: Vec<f64>,
+}
+
+/// The `z_bed` of `dir/series.csv` at each of the frame times `time` (s):
+/// the row within 1e-6 s of each (the CSV holds times to 1e-6 s); empty if
+/// the file cannot be read or a frame has no row.
+fn series_z_bed(dir: &Path, time: &[f64]) -> Vec<f64> {
+    let Ok(rows) = crate::io::output::read_series(&dir.join("series.csv")) else {
+        return Vec::new();
+    };
+    let mut out = Vec::with_capacity(time.len());
+    let mut j = 0;
+    for &t in time {
+        while j < rows.len() && rows[j].time < t - 1e-6 {
+            j += 1;
+        }
+        match rows.get(j) {
+            Some(r) if (r.time - t).abs() <= 1e-6 => out.push(r.z_bed),
+            _ => return Vec::new(),
+        }
+    }
+    out
 }
 
 /// Read an `.npy` as f64 and check its shape (`None` = any length).
@@ -455,6 +481,7 @@ impl RunData {
         let (_, vel) = read_npy_f64(&s.join("vel.npy"), &[Some(f), Some(n), Some(3)])?;
         let (_, image) = read_npy_f64(&s.join("image.npy"), &[Some(f), Some(n), Some(2)])?;
         let class = read_classes(&s.join("class.npy"), n, manifest.classes.len())?;
+        let z_bed = series_z_bed(dir, &time);
         Ok(RunData {
             dir: dir.to_path_buf(),
             manifest,
@@ -466,6 +493,7 @@ impl RunData {
             diameter,
             fixed: fixed.into_iter().map(|v| v != 0.0).collect(),
             class,
+            z_bed,
         })
     }
 
@@ -525,6 +553,11 @@ impl RunData {
             diameter: self.diameter.clone(),
             fixed: self.fixed.clone(),
             class: self.class.clone(),
+            z_bed: if self.z_bed.is_empty() {
+                Vec::new()
+            } else {
+                frames_of(&self.z_bed, &keep, 1)
+            },
         })
     }
 
@@ -535,6 +568,39 @@ impl RunData {
         } else {
             self.manifest.classes.len()
         }
+    }
+
+    /// The mean fluid velocity u_f (m/s) of the run's log law at height `z`
+    /// (m) at frame `k`: `u_tau/kappa ln((z - z_zero + z0)/z0)` with
+    /// `z0 = ks/30` and the zero plane `z_zero = z_bed(k) - z1` (the flow's,
+    /// SPEC section 3; `laws::fluid::log_law_velocity`), 0 at or below the
+    /// zero plane. NaN when the run lacks what it needs
+    /// ([`RunData::has_fluid_profile`]).
+    pub fn fluid_velocity_at(&self, k: usize, z: f64) -> f64 {
+        let m = &self.manifest;
+        match (m.kappa, m.ks_d50, m.z1_d50, self.z_bed.get(k)) {
+            (Some(kappa), Some(ks), Some(z1), Some(&zb)) => {
+                let d = m.d50_nominal;
+                crate::laws::fluid::log_law_velocity(
+                    z - (zb - z1 * d),
+                    m.u_tau,
+                    kappa,
+                    ks * d / 30.0,
+                )
+            }
+            _ => f64::NAN,
+        }
+    }
+
+    /// Whether [`RunData::fluid_velocity_at`] is known: the manifest has the
+    /// log law's `kappa`, `ks_d50` and `z1_d50` (runs since 2026-12-15) and
+    /// `series.csv` a row at every frame.
+    pub fn has_fluid_profile(&self) -> bool {
+        let m = &self.manifest;
+        m.kappa.is_some()
+            && m.ks_d50.is_some()
+            && m.z1_d50.is_some()
+            && self.z_bed.len() == self.frames()
     }
 
     /// Number of frames F.
