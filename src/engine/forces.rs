@@ -99,6 +99,25 @@ pub(crate) struct Motion<'a> {
     pub fluctuation: &'a [DVec3],
 }
 
+/// Velocity Verlet's half kick of one free grain, `v += dt/2 F/m'`,
+/// `omega += dt/2 T/I` (`hdt` = dt/2 in s, `inv_mt` = 1/m' in 1/kg, `inv_i`
+/// = 1/I in 1/(kg m^2)): the one formula of both half kicks, so that the
+/// kick in the gather and `Stepper::kick_drift` perform the same operations.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn half_kick(
+    v: &mut DVec3,
+    w: &mut DVec3,
+    hdt: f64,
+    inv_mt: f64,
+    inv_i: f64,
+    f: DVec3,
+    t: DVec3,
+) {
+    *v += hdt * inv_mt * f;
+    *w += hdt * inv_i * t;
+}
+
 /// A touching contact: advance its spring as `mode` says, evaluate the
 /// law for overlap `delta` (m), normal `n`, normal and tangential relative
 /// velocities `vn` (m/s) and `vt` (m/s), and record the RK4 history.
@@ -508,8 +527,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 *f = fs;
                 *t = tq;
                 if let Some(hdt) = kick {
-                    *v += hdt * inv_mt[i] * fs;
-                    *om += hdt * inv_i[i] * tq;
+                    half_kick(v, om, hdt, inv_mt[i], inv_i[i], fs, tq);
                 }
                 touch
             })

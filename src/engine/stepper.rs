@@ -20,7 +20,7 @@
 
 use crate::config::{Config, IntegratorKind};
 use crate::engine::fluid::{FluidForcing, LogLawFlow};
-use crate::engine::forces::{Motion, PairOut, Rk4Hist, SpringMode};
+use crate::engine::forces::{half_kick, Motion, PairOut, Rk4Hist, SpringMode};
 use crate::engine::forcing::{Forcing, ParticleConstants};
 use crate::engine::kernel::KernelPath;
 use crate::engine::neighbor::{Geometry, NeighborList};
@@ -386,8 +386,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 if inv_mt[k] == 0.0 {
                     return;
                 }
-                *v += hdt * inv_mt[k] * *f;
-                *w += hdt * inv_i[k] * *t;
+                half_kick(v, w, hdt, inv_mt[k], inv_i[k], *f, *t);
                 *p += dt * *v;
             });
         self.times.add(Stage::Integrate, t0.elapsed());
