@@ -10,8 +10,9 @@
 //! time from the CPU's features ([`KernelPath`]).
 //!
 //! Each chunk runs in two passes: pass 1 tests every candidate's distance
-//! and ends the contacts that do not touch; pass 2 evaluates the touching
-//! pairs, `L` at a time. With AVX-512, pass 1 tests eight candidates at a
+//! and ends the contacts that do not touch, `L` candidates at a time and
+//! without a branch on the outcome ([`pass1_blocks`]); pass 2 evaluates the
+//! touching pairs, `L` at a time. With AVX-512, pass 1 tests eight candidates at a
 //! time and pass 2 (velocity Verlet) fetches its inputs with gather and
 //! writes its outputs with scatter instructions, straight from and to the
 //! state's arrays of 3-vectors; the other paths copy them lane by lane.
@@ -310,6 +311,89 @@ unsafe fn run_avx2(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) ->
     run_lanes::<4>(law, p, c, mode)
 }
 
+/// Pass 1 without a branch on the outcome, `L` candidates at a time: the
+/// scalar test's operations, `|x_i - (x_j + s)|^2 < (r_i + r_j)^2` with the
+/// same grouping, then every candidate's index written to `hits` and the
+/// count advanced by its outcome, every output slot cleared (pass 2 writes
+/// those of the touching pairs) and the springs and RK4 history of the
+/// pairs apart cleared with a bit mask, as [`forces::separated`] clears
+/// them. Whether a candidate touches is close to a coin toss (45% do), so
+/// a branch on it is mispredicted about every other candidate.
+///
+/// [`forces::separated`]: crate::engine::forces::separated
+#[inline(always)]
+fn pass1_blocks<const L: usize>(
+    p: &Kinematics,
+    c: &mut Chunk,
+    mode: SpringMode,
+    hits: &mut [u16; MAX_CHUNK],
+) -> usize {
+    let n = c.pairs.len();
+    let np = p.pos.len();
+    assert!(p.radius.len() == np);
+    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n);
+    let rk = !matches!(mode, SpringMode::Verlet(_));
+    assert!(!rk || c.hist.len() == n);
+    let clears_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
+    let clears_acc = matches!(mode, SpringMode::Rk4First);
+    // `v` if `keep` is all ones, +0 if it is zero (the bits of DVec3::ZERO)
+    let mask = |v: DVec3, keep: u64| {
+        DVec3::new(
+            f64::from_bits(v.x.to_bits() & keep),
+            f64::from_bits(v.y.to_bits() & keep),
+            f64::from_bits(v.z.to_bits() & keep),
+        )
+    };
+    let mut nh = 0;
+    let mut k = 0;
+    while k + L <= n {
+        let blk: &[Pair; L] = c.pairs[k..k + L].try_into().unwrap();
+        let mut touch = [false; L];
+        for l in 0..L {
+            let (i, j) = (blk[l].i as usize, blk[l].j as usize);
+            assert!(i < np && j < np);
+            // SAFETY: i, j < np, the length of `pos` and `radius`
+            let (xi, xj, ri, rj) = unsafe {
+                (
+                    *p.pos.get_unchecked(i),
+                    *p.pos.get_unchecked(j),
+                    *p.radius.get_unchecked(i),
+                    *p.radius.get_unchecked(j),
+                )
+            };
+            let d = xi - (xj + blk[l].shift);
+            let rs = ri + rj;
+            touch[l] = d.length_squared() < rs * rs;
+        }
+        for (l, &t) in touch.iter().enumerate() {
+            hits[nh] = (k + l) as u16;
+            nh += t as usize;
+        }
+        let out: &mut [PairOut; L] = (&mut c.out[k..k + L]).try_into().unwrap();
+        *out = [PairOut::default(); L];
+        for (l, &t) in touch.iter().enumerate() {
+            let keep = 0u64.wrapping_sub(t as u64);
+            if clears_spring {
+                let s = &mut c.springs[k + l];
+                *s = mask(*s, keep);
+            }
+            if rk {
+                let h = &mut c.hist[k + l];
+                h.vt_prev = mask(h.vt_prev, keep);
+                if clears_acc {
+                    h.vt_acc = mask(h.vt_acc, keep);
+                }
+            }
+        }
+        k += L;
+    }
+    while k < n {
+        pass1_one(p, c, k, mode, hits, &mut nh);
+        k += 1;
+    }
+    nh
+}
+
 /// Lane arrays of one batch: the inputs gathered from the particles and
 /// the pair list, then the outputs.
 struct Batch<const L: usize> {
@@ -528,13 +612,8 @@ fn run_lanes<const L: usize>(
     mut c: Chunk,
     mode: SpringMode,
 ) -> (usize, f64) {
-    let n = c.pairs.len();
-    assert!(n <= MAX_CHUNK);
     let mut hits = [0u16; MAX_CHUNK];
-    let mut nh = 0;
-    for k in 0..n {
-        pass1_one(p, &mut c, k, mode, &mut hits, &mut nh);
-    }
+    let nh = pass1_blocks::<L>(p, &mut c, mode, &mut hits);
     run_lanes_touching::<L>(law, p, c, mode, &hits[..nh])
 }
 
