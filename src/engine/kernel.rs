@@ -138,7 +138,7 @@ pub(crate) fn pairs_hertz_mindlin(
         KernelPath::Avx512 if path.available() => unsafe { run_avx512(law, p, c, mode) },
         #[cfg(target_arch = "x86_64")]
         KernelPath::Avx2 if path.available() => unsafe { run_avx2(law, p, c, mode) },
-        _ => run_lanes::<2>(law, p, c, mode),
+        _ => run_lanes::<PASS1_BLOCK, 2>(law, p, c, mode),
     }
 }
 
@@ -308,7 +308,7 @@ unsafe fn touching_avx512(
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn run_avx2(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
-    run_lanes::<4>(law, p, c, mode)
+    run_lanes::<PASS1_BLOCK, AVX2_BATCH>(law, p, c, mode)
 }
 
 /// Pass 1 without a branch on the outcome, `L` candidates at a time: the
@@ -602,18 +602,24 @@ impl<const L: usize> Batch<L> {
     }
 }
 
+/// Candidates per block of pass 1 on the AVX2 and 2-lane paths, and pairs
+/// per batch of pass 2 on the AVX2 path (four independent chains of 4-lane
+/// instructions, so that the latencies of the square roots and divisions
+/// overlap): chosen by measurement, docs/performance.md.
+const PASS1_BLOCK: usize = 16;
+const AVX2_BATCH: usize = 16;
 /// Most pairs a chunk may hold.
 pub(crate) const MAX_CHUNK: usize = 1024;
 
 #[inline(always)]
-fn run_lanes<const L: usize>(
+fn run_lanes<const B: usize, const L: usize>(
     law: HmParams,
     p: &Kinematics,
     mut c: Chunk,
     mode: SpringMode,
 ) -> (usize, f64) {
     let mut hits = [0u16; MAX_CHUNK];
-    let nh = pass1_blocks::<L>(p, &mut c, mode, &mut hits);
+    let nh = pass1_blocks::<B>(p, &mut c, mode, &mut hits);
     run_lanes_touching::<L>(law, p, c, mode, &hits[..nh])
 }
 
