@@ -369,10 +369,10 @@ fn pass1_blocks<const L: usize>(
             hits[nh] = (k + l) as u16;
             nh += t as usize;
         }
-        let out: &mut [PairOut; L] = (&mut c.out[k..k + L]).try_into().unwrap();
-        *out = [PairOut::default(); L];
         for (l, &t) in touch.iter().enumerate() {
             let keep = 0u64.wrapping_sub(t as u64);
+            let o = &mut c.out[k + l];
+            (o.f, o.c) = (mask(o.f, keep), mask(o.c, keep));
             if clears_spring {
                 let s = &mut c.springs[k + l];
                 *s = mask(*s, keep);
@@ -450,14 +450,22 @@ impl<const L: usize> Batch<L> {
     fn load(&mut self, idx: &[usize; L], c: &Chunk, p: &Kinematics, rk: bool) {
         let n = p.pos.len();
         let ok = p.vel.len() == n && p.omega.len() == n && p.radius.len() == n;
-        let ti: [usize; L] = std::array::from_fn(|l| c.pairs[idx[l]].i as usize);
-        let tj: [usize; L] = std::array::from_fn(|l| c.pairs[idx[l]].j as usize);
+        let np = c.pairs.len();
+        let pair_ok = c.springs.len() == np && (!rk || c.hist.len() == np);
+        assert!(pair_ok && idx.iter().all(|&k| k < np));
+        // SAFETY: every pair index was checked above to be < np, the length
+        // of the chunk's pairs, springs and (RK4) history.
+        let pair = |l: usize| unsafe { c.pairs.get_unchecked(idx[l]) };
+        let (mut ti, mut tj) = ([0usize; L], [0usize; L]);
+        for l in 0..L {
+            (ti[l], tj[l]) = (pair(l).i as usize, pair(l).j as usize);
+        }
         assert!(ok && ti.iter().chain(&tj).all(|&i| i < n));
-        // SAFETY: every index was checked above to be < n, the length of
-        // each particle array.
+        // SAFETY: every particle index was checked above to be < n, the
+        // length of each particle array.
         let at = |a: &[DVec3], i: usize| unsafe { *a.get_unchecked(i) };
         for l in 0..L {
-            let pr = &c.pairs[idx[l]];
+            let pr = pair(l);
             let (pi, pj) = (at(p.pos, ti[l]), at(p.pos, tj[l]));
             self.d[0][l] = pi.x - (pj.x + pr.shift.x);
             self.d[1][l] = pi.y - (pj.y + pr.shift.y);
@@ -482,23 +490,25 @@ impl<const L: usize> Batch<L> {
             // SAFETY: as above
             self.ri[l] = unsafe { *p.radius.get_unchecked(ti[l]) };
             self.rj[l] = unsafe { *p.radius.get_unchecked(tj[l]) };
-            let co = &c.pairs[idx[l]].coeffs;
+            let co = &pair(l).coeffs;
             self.kn[l] = co.kn;
             self.kt[l] = co.kt;
             self.en[l] = co.en;
             self.et[l] = co.et;
-            let s = c.springs[idx[l]];
+            // SAFETY: as for the pairs
+            let s = at(c.springs, idx[l]);
             self.spring[0][l] = s.x;
             self.spring[1][l] = s.y;
             self.spring[2][l] = s.z;
-            let q = if rk {
-                c.hist[idx[l]].vt_prev
-            } else {
-                DVec3::ZERO
-            };
-            self.prev[0][l] = q.x;
-            self.prev[1][l] = q.y;
-            self.prev[2][l] = q.z;
+        }
+        if rk {
+            for l in 0..L {
+                // SAFETY: as for the pairs (the history has their length)
+                let q = unsafe { c.hist.get_unchecked(idx[l]) }.vt_prev;
+                self.prev[0][l] = q.x;
+                self.prev[1][l] = q.y;
+                self.prev[2][l] = q.z;
+            }
         }
     }
 
@@ -761,7 +771,10 @@ fn run_lanes_touching<const L: usize>(
     while start < nh {
         let m = (nh - start).min(L);
         // lanes past the end repeat the last pair and are not stored
-        let idx: [usize; L] = std::array::from_fn(|l| hits[start + l.min(m - 1)] as usize);
+        let mut idx = [0usize; L];
+        for (l, k) in idx.iter_mut().enumerate() {
+            *k = hits[start + l.min(m - 1)] as usize;
+        }
         b.load(&idx, &c, p, rk);
         b.compute(law, mode);
         for (l, &k) in idx.iter().enumerate().take(m) {
