@@ -502,9 +502,9 @@ impl<const L: usize> Batch<L> {
             self.spring[2][l] = s.z;
         }
         if rk {
-            for l in 0..L {
+            for (l, &k) in idx.iter().enumerate() {
                 // SAFETY: as for the pairs (the history has their length)
-                let q = unsafe { c.hist.get_unchecked(idx[l]) }.vt_prev;
+                let q = unsafe { c.hist.get_unchecked(k) }.vt_prev;
                 self.prev[0][l] = q.x;
                 self.prev[1][l] = q.y;
                 self.prev[2][l] = q.z;
