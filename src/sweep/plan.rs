@@ -151,12 +151,20 @@ fn fmt_f(x: f64) -> String {
     crate::config::toml_float(x)
 }
 
-/// A stored config equal to `cfg` up to its name and bed/scene paths?
+/// A stored config equal to `cfg` up to its name and bed/scene paths, and
+/// up to `settle.order` where both runs start from a given bed or scene
+/// (the order renumbers only a bed a run fills and settles itself, so
+/// there it cannot change a bit; a run made before the default order
+/// changed is then kept, not redone)?
 pub fn same_config(dir: &Path, cfg: &Config) -> bool {
     let Ok(mut old) = Config::load(&dir.join("config.toml").display().to_string(), &[]) else {
         return false;
     };
     let mut new = cfg.clone();
+    let given = |c: &Config| !c.particles.bed.is_empty() || !c.particles.initial.is_empty();
+    if given(&old) && given(&new) {
+        old.settle.order = new.settle.order;
+    }
     for c in [&mut old, &mut new] {
         c.name.clear();
         c.particles.bed.clear();
@@ -296,4 +304,36 @@ fn load_tasks(p: &PlanInput) -> Result<(Vec<Task>, Vec<(String, Vec<String>)>)> 
         loaded.push((base, ov));
     }
     Ok((tasks, loaded))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::BedOrder;
+
+    fn stored(cfg: &Config) -> tempfile::TempDir {
+        let d = tempfile::tempdir().unwrap();
+        std::fs::write(d.path().join("config.toml"), cfg.to_commented_toml()).unwrap();
+        d
+    }
+
+    #[test]
+    fn the_bed_order_matters_only_to_a_bed_the_run_settles() {
+        let mut a = Config::load("demo", &[]).unwrap();
+        a.settle.order = BedOrder::Morton;
+        let mut b = a.clone();
+        b.settle.order = BedOrder::Slabs;
+        // a fill: the order renumbers the settled bed, so it is another run
+        assert!(same_config(stored(&a).path(), &a));
+        assert!(!same_config(stored(&a).path(), &b));
+        // a given bed: the order is never applied
+        for c in [&mut a, &mut b] {
+            c.particles.bed = "runs/x/bed.csv".into();
+        }
+        assert!(same_config(stored(&a).path(), &b));
+        // any other key still counts
+        let mut c = b.clone();
+        c.flow.z1_d50 += 0.25;
+        assert!(!same_config(stored(&a).path(), &c));
+    }
 }
