@@ -312,12 +312,10 @@ unsafe fn run_avx2(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) ->
 }
 
 /// Pass 1 without a branch on the outcome, `L` candidates at a time: the
-/// scalar test's operations, `|x_i - (x_j + s)|^2 < (r_i + r_j)^2` with the
-/// same grouping, then every candidate's index written to `hits` and the
-/// count advanced by its outcome, every output slot cleared (pass 2 writes
-/// those of the touching pairs) and the springs and RK4 history of the
-/// pairs apart cleared with a bit mask, as [`forces::separated`] clears
-/// them. Whether a candidate touches is close to a coin toss (45% do), so
+/// distance test ([`touches`]), then every candidate's index written to
+/// `hits` and the count advanced by its outcome, and the output slot,
+/// spring and RK4 history of each pair apart cleared with a bit mask, as
+/// [`end_contact`] and [`forces::separated`] clear them. Whether a candidate touches is close to a coin toss (45% do), so
 /// a branch on it is mispredicted about every other candidate.
 ///
 /// [`forces::separated`]: crate::engine::forces::separated
@@ -329,8 +327,6 @@ fn pass1_blocks<const L: usize>(
     hits: &mut [u16; MAX_CHUNK],
 ) -> usize {
     let n = c.pairs.len();
-    let np = p.pos.len();
-    assert!(p.radius.len() == np);
     assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n);
     let rk = !matches!(mode, SpringMode::Verlet(_));
     assert!(!rk || c.hist.len() == n);
@@ -349,21 +345,8 @@ fn pass1_blocks<const L: usize>(
     while k + L <= n {
         let blk: &[Pair; L] = c.pairs[k..k + L].try_into().unwrap();
         let mut touch = [false; L];
-        for l in 0..L {
-            let (i, j) = (blk[l].i as usize, blk[l].j as usize);
-            assert!(i < np && j < np);
-            // SAFETY: i, j < np, the length of `pos` and `radius`
-            let (xi, xj, ri, rj) = unsafe {
-                (
-                    *p.pos.get_unchecked(i),
-                    *p.pos.get_unchecked(j),
-                    *p.radius.get_unchecked(i),
-                    *p.radius.get_unchecked(j),
-                )
-            };
-            let d = xi - (xj + blk[l].shift);
-            let rs = ri + rj;
-            touch[l] = d.length_squared() < rs * rs;
+        for (t, pr) in touch.iter_mut().zip(blk) {
+            *t = touches(p, pr);
         }
         for (l, &t) in touch.iter().enumerate() {
             hits[nh] = (k + l) as u16;
@@ -644,16 +627,34 @@ fn pass1_one(
     hits: &mut [u16; MAX_CHUNK],
     nh: &mut usize,
 ) {
-    let pr = &c.pairs[k];
-    let (i, j) = (pr.i as usize, pr.j as usize);
-    let d = p.pos[i] - (p.pos[j] + pr.shift);
-    let rs = p.radius[i] + p.radius[j];
-    if d.length_squared() < rs * rs {
+    if touches(p, &c.pairs[k]) {
         hits[*nh] = k as u16;
         *nh += 1;
     } else {
         end_contact(c, k, mode);
     }
+}
+
+/// Whether pair `pr` touches: `|x_i - (x_j + s)|^2 < (r_i + r_j)^2`, the
+/// scalar kernel's test with its grouping (pass 1 on every path but
+/// AVX-512, whose gathers do the same operations).
+#[inline(always)]
+fn touches(p: &Kinematics, pr: &Pair) -> bool {
+    let (i, j) = (pr.i as usize, pr.j as usize);
+    let np = p.pos.len();
+    assert!(i < np && j < np && p.radius.len() == np);
+    // SAFETY: i, j < np, the length of `pos` and `radius`
+    let (xi, xj, ri, rj) = unsafe {
+        (
+            *p.pos.get_unchecked(i),
+            *p.pos.get_unchecked(j),
+            *p.radius.get_unchecked(i),
+            *p.radius.get_unchecked(j),
+        )
+    };
+    let d = xi - (xj + pr.shift);
+    let rs = ri + rj;
+    d.length_squared() < rs * rs
 }
 
 /// Pair `k` of the chunk does not touch: spring, RK4 history and output end.
