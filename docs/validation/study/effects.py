@@ -23,11 +23,20 @@ standard error (the replicas show the bootstrap understates the scatter,
 and one or two pairs can fall below it by chance); a quantity without a
 pair gets that floor.
 
+With --paper TABLE3_CSV as well (the table3.csv `bedload report` writes,
+with the paper's values in its *_paper columns), a third table sets every
+run against the paper's values for the reference run: the relative
+difference and the difference in units of one run's scatter, sigma_d /
+sqrt 2 (the paper's number is one realisation; ours is another). A value
+within 2 of those units is reproduced; the last column says whether q*, eta
+and s_eta are reproduced together, the question of issue 17.
+
 usage: effects.py REF_RUN_DIR [RUN_DIR ...] [--replica LABEL=RUN_DIR ...]
-                  [--pairs A.json=SWEEP_DIR] > table.md
+                  [--pairs A.json=SWEEP_DIR] [--paper TABLE3_CSV] > table.md
 Each RUN_DIR is a collected run (docs/validation/study/collect.sh):
 RUN_DIR/analysis/summary.json. The label of a run is its directory name.
 """
+import csv
 import json
 import math
 import sys
@@ -55,13 +64,15 @@ def main(argv):
     if not argv or argv[0] in ("-h", "--help"):
         print(__doc__, file=sys.stderr)
         return 2
-    runs, replicas, pairs_from, it = [], [], [], iter(argv)
+    runs, replicas, pairs_from, paper_csv, it = [], [], [], None, iter(argv)
     for a in it:
         if a == "--replica":
             label, d = next(it).split("=", 1)
             replicas.append((label, d))
         elif a == "--pairs":
             pairs_from.append(next(it).split("=", 1))
+        elif a == "--paper":
+            paper_csv = next(it)
         else:
             runs.append((Path(a).name, a))
     (ref_label, ref_dir), others = runs[0], runs[1:]
@@ -87,8 +98,60 @@ def main(argv):
           f"parentheses, its difference from {ref_label} over the combined "
           f"standard error sqrt(se^2 + se_ref^2).")
     if pairs_from or replicas:
-        scatter_table(ref_label, ref, rows, pairs(ref, replicas, pairs_from))
+        sig = scatter_table(ref_label, ref, rows, pairs(ref, replicas, pairs_from))
+        if paper_csv:
+            paper_table(ref_label, rows, sig, paper_of(paper_csv, ref_label))
     return 0
+
+
+# the columns of table3.csv that hold the paper's value of each quantity
+PAPER_COLUMN = {
+    "q_star": "q_star_paper",
+    "eta_mm": "eta_mm_paper",
+    "s_eta_d50": "s_eta_d50_paper",
+    "z_e_d50": "z_e_d50_paper",
+    "s_e_d50": "s_e_d50_paper",
+    "z_e_over_s_eta": "z_e_over_s_eta_paper",
+}
+TOGETHER = ("q_star", "eta_mm", "s_eta_d50")
+
+
+def paper_of(table3_csv, label):
+    """The paper's values for run `label`, from a table3.csv of `bedload report`."""
+    with open(table3_csv, newline="") as f:
+        for row in csv.DictReader(f):
+            if row["run"] == label:
+                return {k: float(row[c]) for k, c in PAPER_COLUMN.items() if row.get(c)}
+    raise SystemExit(f"effects.py: no run {label} in {table3_csv}")
+
+
+def paper_table(ref_label, rows, sig, paper):
+    print()
+    print(f"Against the paper's run {ref_label}: each run's difference from the paper's value, "
+          "relative and (in parentheses) in units of one run's scatter, sigma_d / sqrt 2; "
+          "bold where it is more than 2 of those units (not reproduced).")
+    print()
+    print("| run | " + " | ".join(n for _, n, _ in QUANTITIES) + " | q*, eta and s_eta together |")
+    print("|" + "---|" * (len(QUANTITIES) + 2))
+    print(f"| paper, run {ref_label} | "
+          + " | ".join(fmt.format(paper[k]) if k in paper else "-" for k, _, fmt in QUANTITIES)
+          + " | |")
+    for label, r, _ in rows:
+        cells, ok = [], True
+        for k, _, _ in QUANTITIES:
+            if k not in paper or k not in sig:
+                cells.append("-")
+                continue
+            x, y = r[k][0], paper[k]
+            z = (x - y) / (sig[k][0] / math.sqrt(2.0))
+            rel = (x - y) / abs(y)
+            cell = f"{rel:+.1%} ({z:+.1f})"
+            if abs(z) > 2:
+                cell = f"**{cell}**"
+                if k in TOGETHER:
+                    ok = False
+            cells.append(cell)
+        print(f"| {label} | " + " | ".join(cells) + f" | {'yes' if ok else 'no'} |")
 
 
 def pairs(ref, replicas, pairs_from):
@@ -148,6 +211,7 @@ def scatter_table(ref_label, ref, rows, prs):
     print()
     print("Bold: at least 2 sigma_d, an effect beyond what a second realisation "
           "of the same run gives.")
+    return sig
 
 
 if __name__ == "__main__":

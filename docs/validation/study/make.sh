@@ -11,7 +11,7 @@
 # 4. the physics readings and additions on run 3 (paper-3-readings/), in
 #    units of the bootstrap error and of the run-to-run scatter
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
-#    realisation A).
+#    realisation A), and against the paper's values for run 3.
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
@@ -36,5 +36,6 @@ for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings.to
 done
 # shellcheck disable=SC2086
 python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
+    --paper docs/validation/report/table3.csv \
     | python3 "$S/insert.py" readings "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"
