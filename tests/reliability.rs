@@ -635,3 +635,72 @@ fn a_cpu_without_avx2_or_fma_gives_the_same_bits() {
     );
     assert_same(&here, &older);
 }
+
+/// `neighbor.resort_every`: the grains are re-sorted in slabs at output
+/// frames of the flow. The outputs stay in particle-id order (a fixed
+/// grain's row never changes, and every row matches the run without
+/// re-sorting to rounding), and the run stays bit-identical on any thread
+/// count and after a resume, with the rolling springs and the turbulent
+/// fluctuations (keyed by the grain's id) carried through the re-sorts.
+#[test]
+fn re_sorted_grains_keep_their_ids_and_the_bits() {
+    use bedload::io::npy::read_f64;
+    let tmp = tempfile::tempdir().unwrap();
+    let mut cfg = on_bed();
+    cfg.contact.rolling_friction = 0.1;
+    cfg.flow.turbulence.enabled = true;
+    cfg.flow.turbulence.time_scale = 2e-3;
+    let plain = tmp.path().join("plain");
+    run::run(&cfg, &plain, &opts(None), &mut Silent).unwrap();
+    cfg.neighbor.resort_every = 1;
+    cfg.validate().unwrap();
+    let dirs = on_threads(&cfg, tmp.path(), &[1, 2]);
+    assert_same(&dirs[0], &dirs[1]);
+    // interrupted late in the flow, after the bed's order has changed
+    let b = tmp.path().join("b");
+    interrupt(&b, Some(&cfg), Phase::Flow, 40);
+    let (ck, _, _) = checkpoint::read_latest(&b).unwrap();
+    let moved = ck
+        .id
+        .iter()
+        .enumerate()
+        .filter(|&(k, &p)| k != p as usize)
+        .count();
+    assert!(moved > 0, "the re-sorts changed the order");
+    assert_eq!(ck.rolling.wall.len(), ck.len());
+    run::resume(&b, &opts(None), &mut Silent).unwrap();
+    assert_same(&dirs[0], &b);
+    // the rows are particle ids: the same diameters, fixed grains in place
+    let snap = |d: &Path, f: &str| read_f64(&d.join("snapshots").join(f)).unwrap();
+    assert_eq!(snap(&plain, "diameter.npy"), snap(&dirs[0], "diameter.npy"));
+    let fixed = std::fs::read(plain.join("snapshots/fixed.npy")).unwrap();
+    assert_eq!(
+        fixed,
+        std::fs::read(dirs[0].join("snapshots/fixed.npy")).unwrap()
+    );
+    let (shape, p0) = snap(&plain, "pos.npy");
+    let (_, p1) = snap(&dirs[0], "pos.npy");
+    let n = shape[1];
+    let (_, flags) = snap(&plain, "fixed.npy");
+    let mut worst = vec![0.0f64; shape[0]];
+    for f in 0..shape[0] {
+        for i in 0..n {
+            let (a, b) = (&p0[(f * n + i) * 3..][..3], &p1[(f * n + i) * 3..][..3]);
+            let d = (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max);
+            if flags[i] != 0.0 {
+                assert_eq!(a, b, "fixed grain {i} in frame {f}");
+            }
+            worst[f] = worst[f].max(d);
+        }
+    }
+    // the first frame that differs (the first after a re-sort that changed
+    // the order) differs by rounding, not by physics: a spring carried with
+    // the wrong sign or to the wrong pair would move grains by ~1e-4 m in a
+    // frame; later frames drift apart as any two realisations of a
+    // granular flow do
+    let first = worst
+        .iter()
+        .position(|&w| w > 0.0)
+        .expect("the re-sorts change the sums");
+    assert!(first > 0 && worst[first] < 1e-9, "{worst:?}");
+}

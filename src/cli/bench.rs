@@ -39,6 +39,12 @@ pub struct BenchArgs {
     /// single integrator, fluid setting and thread count.
     #[arg(long, value_name = "CSV")]
     final_state: Option<PathBuf>,
+    /// Re-sort the grains in slabs every this many steps (as
+    /// `neighbor.resort_every` does at output frames of a run), its cost
+    /// included in the timings; 0: never. With a bed whose order has worn
+    /// down, it measures what the re-sort gains.
+    #[arg(long, default_value_t = 0, value_name = "STEPS")]
+    resort_every: u64,
 }
 
 pub fn run(a: BenchArgs) -> Result<()> {
@@ -114,12 +120,18 @@ pub fn run(a: BenchArgs) -> Result<()> {
                     let mut rates = vec![];
                     let mut times = vec![];
                     let mut builds = 0;
+                    let mut timed = 0u64;
+                    let (lx, ly) = (cfg.domain.lx, cfg.domain.ly);
                     for _ in 0..a.reps {
                         stp.times = Default::default();
                         let b0 = stp.nl.builds;
                         let t0 = Instant::now();
                         for _ in 0..a.steps {
+                            if a.resort_every > 0 && timed.is_multiple_of(a.resort_every) {
+                                stp.resort(&mut st, lx, ly);
+                            }
                             stp.step(&mut st);
+                            timed += 1;
                         }
                         let el = t0.elapsed().as_secs_f64();
                         rates.push(a.steps as f64 * st.len() as f64 / el);

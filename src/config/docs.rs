@@ -240,6 +240,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "neighbor.skin_d50",
         "Verlet skin / d50; rebuild when a particle moved > skin/2",
     ),
+    (
+        "neighbor.resort_every",
+        "re-sort the grains in slabs every this many output frames of the flow (memory locality for large beds; outputs stay in id order); 0: never",
+    ),
     ("output", "outputs"),
     (
         "output.snapshots",

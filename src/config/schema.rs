@@ -372,6 +372,13 @@ pub enum BedOrder {
 pub struct Neighbor {
     /// Verlet skin, in d50; the list is rebuilt when a particle moved more than skin/2.
     pub skin_d50: f64,
+    /// Re-sort the grains in slabs (as `settle.order = "slabs"` numbers a
+    /// settled bed) every this many output frames of the flow phase, so that
+    /// grains close in space stay close in memory as the bed moves; outputs
+    /// stay in particle-id order. 0 (the default): never, and the paper's
+    /// bits. Any other value changes the order of the floating-point sums,
+    /// not the physics.
+    pub resort_every: u64,
 }
 
 /// Snapshot precision.
@@ -628,7 +635,10 @@ impl Default for Settle {
 
 impl Default for Neighbor {
     fn default() -> Self {
-        Neighbor { skin_d50: 0.3 }
+        Neighbor {
+            skin_d50: 0.3,
+            resort_every: 0,
+        }
     }
 }
 

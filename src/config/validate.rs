@@ -388,6 +388,15 @@ impl Config {
                 format!("must be in (0, 2], got {}", num(self.neighbor.skin_d50)),
             ));
         }
+        if self.neighbor.resort_every > 1_000_000 {
+            return Err(InputError::key(
+                "neighbor.resort_every",
+                format!(
+                    "must be a number of output frames in [0, 1000000] (0: never), got {}",
+                    self.neighbor.resort_every
+                ),
+            ));
+        }
         nonneg(
             "output.checkpoint_interval",
             self.output.checkpoint_interval,

@@ -78,6 +78,13 @@ pub struct State {
     pub settle_time: Option<f64>,
     /// Wall-clock seconds spent on the run so far, all sessions together.
     pub wall_seconds: f64,
+    /// The particle id of each slot, once the flow has re-sorted the grains
+    /// (`neighbor.resort_every`): slot k holds particle `id[k]`, the row of
+    /// the bed and of every output. Empty while slot and id are the same
+    /// (always, unless re-sorting is on). Outputs are written in id order
+    /// ([`State::slots_by_id`]). The last field, so that a checkpoint of
+    /// format 4, which lacks it, decodes with it empty.
+    pub id: Vec<u32>,
 }
 
 /// The fluid's part of the state.
@@ -194,12 +201,77 @@ impl State {
     /// index and are not carried: the pair history must be empty (as it is
     /// for a bed about to be saved), else this panics.
     pub fn permute(&mut self, order: &[usize]) {
-        let n = self.len();
-        assert_eq!(order.len(), n, "a permutation of every particle");
         assert!(
             self.contacts.pairs.is_empty() && self.rolling.pairs.is_empty(),
             "State::permute needs an empty pair history"
         );
+        self.move_particles(order);
+    }
+
+    /// Re-sort the grains in the middle of a run (`neighbor.resort_every`):
+    /// slot k of the result holds the particle of slot `order[k]` (`order` a
+    /// permutation of 0..n). Unlike [`State::permute`] the particles keep
+    /// their ids ([`State::id`], so outputs stay in id order) and their
+    /// contact history: every pair key (i, j) becomes (i', j') in the new
+    /// slots, put back as (min, max) with the spring negated when the two
+    /// swap (the spring of a pair is i's tangential displacement relative to
+    /// j, and the rolling spring i's elastic torque, both odd in the
+    /// exchange), then sorted as a rebuild expects.
+    pub fn resort(&mut self, order: &[usize]) {
+        let n = self.len();
+        assert_eq!(order.len(), n, "a permutation of every particle");
+        let mut slot = vec![u32::MAX; n];
+        for (k, &o) in order.iter().enumerate() {
+            assert!(slot[o] == u32::MAX, "a permutation of every particle");
+            slot[o] = k as u32;
+        }
+        let remap = |h: &mut ContactHistory| {
+            let mut keyed: Vec<((u32, u32), DVec3)> = h
+                .pairs
+                .iter()
+                .zip(&h.springs)
+                .map(|(&(i, j), &s)| {
+                    let (a, b) = (slot[i as usize], slot[j as usize]);
+                    if a < b {
+                        ((a, b), s)
+                    } else {
+                        ((b, a), -s)
+                    }
+                })
+                .collect();
+            keyed.sort_unstable_by_key(|e| e.0);
+            (h.pairs, h.springs) = keyed.into_iter().unzip();
+        };
+        remap(&mut self.contacts);
+        remap(&mut self.rolling);
+        if self.id.is_empty() {
+            self.id = (0..n as u32).collect();
+        }
+        self.move_particles(order);
+    }
+
+    /// The slots in particle-id order: `slots_by_id()[p]` is the slot of
+    /// particle p; `None` while slot and id are the same.
+    pub fn slots_by_id(&self) -> Option<Vec<usize>> {
+        if self.id.is_empty() {
+            return None;
+        }
+        let mut slots = vec![0; self.id.len()];
+        for (k, &p) in self.id.iter().enumerate() {
+            slots[p as usize] = k;
+        }
+        Some(slots)
+    }
+
+    /// The particle id of slot k.
+    pub fn id_of(&self, k: usize) -> usize {
+        self.id.get(k).map_or(k, |&p| p as usize)
+    }
+
+    /// Move every per-particle array (and the ids, if any) to `order`.
+    fn move_particles(&mut self, order: &[usize]) {
+        let n = self.len();
+        assert_eq!(order.len(), n, "a permutation of every particle");
         fn apply<T: Copy>(v: &mut Vec<T>, order: &[usize]) {
             if !v.is_empty() {
                 *v = order.iter().map(|&k| v[k]).collect();
@@ -217,6 +289,7 @@ impl State {
         apply(&mut self.rolling.wall, order);
         apply(&mut self.fluctuation, order);
         apply(&mut self.class, order);
+        apply(&mut self.id, order);
     }
 
     /// Number of particles.
@@ -260,6 +333,54 @@ impl State {
             frames: 0,
             settle_time: None,
             wall_seconds: 0.0,
+            id: Vec::new(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    /// A re-sort moves every per-particle array, keeps the ids, and carries
+    /// each pair's springs to its new slots, negated where the pair's two
+    /// grains swap order.
+    #[test]
+    fn resort_keeps_ids_and_carries_the_springs() {
+        let p = |x: f64| DVec3::new(x, 0.0, 0.0);
+        let mut s = State::new(
+            vec![p(0.0), p(1.0), p(2.0)],
+            vec![p(10.0), p(11.0), p(12.0)],
+            vec![DVec3::ZERO; 3],
+            vec![0.1, 0.2, 0.3],
+            vec![false, true, false],
+            rand_pcg::Pcg64::seed_from_u64(1),
+        );
+        s.contacts.pairs = vec![(0, 1), (0, 2), (1, 2)];
+        s.contacts.springs = vec![p(1.0), p(2.0), p(3.0)];
+        s.rolling = ContactHistory::new(3);
+        s.rolling.pairs = vec![(1, 2)];
+        s.rolling.springs = vec![DVec3::Y];
+        // new slot 0 <- old 2, 1 <- 0, 2 <- 1
+        s.resort(&[2, 0, 1]);
+        assert_eq!(s.id, vec![2, 0, 1]);
+        assert_eq!(s.radius, vec![0.3, 0.1, 0.2]);
+        assert_eq!(s.fixed, vec![false, false, true]);
+        assert_eq!(s.vel[0], p(12.0));
+        // old (0,1) -> (1,2); old (0,2) -> (1,0), swapped; old (1,2) -> (2,0), swapped
+        assert_eq!(s.contacts.pairs, vec![(0, 1), (0, 2), (1, 2)]);
+        assert_eq!(s.contacts.springs, vec![-p(2.0), -p(3.0), p(1.0)]);
+        assert_eq!(s.rolling.pairs, vec![(0, 2)]);
+        assert_eq!(s.rolling.springs, vec![-DVec3::Y]);
+        // outputs read slots in id order
+        assert_eq!(s.slots_by_id(), Some(vec![1, 2, 0]));
+        assert_eq!((s.id_of(0), s.id_of(2)), (2, 1));
+        // a second re-sort composes with the first
+        s.resort(&[1, 2, 0]);
+        assert_eq!(s.id, vec![0, 1, 2]);
+        assert_eq!(s.radius, vec![0.1, 0.2, 0.3]);
+        assert_eq!(s.contacts.springs, vec![p(1.0), p(2.0), p(3.0)]);
+        assert_eq!(s.rolling.springs, vec![DVec3::Y]);
     }
 }

@@ -109,6 +109,7 @@ impl Turbulence {
         u: &mut [DVec3],
         pos: &[DVec3],
         fixed: &[bool],
+        id: &[u32],
         z_zero: f64,
         step: u64,
     ) {
@@ -122,7 +123,9 @@ impl Turbulence {
                     return;
                 }
                 let s = turbulence_intensity(pos[i].z - z_zero, self.depth);
-                let c = 2 * (step.wrapping_mul(n).wrapping_add(i as u64));
+                // the grain's id, not its slot: the same numbers after a re-sort
+                let g = id.get(i).map_or(i as u64, |&p| p as u64);
+                let c = 2 * (step.wrapping_mul(n).wrapping_add(g));
                 let (x, y) = normal_pair(self.key, c);
                 let (z, _) = normal_pair(self.key, c + 1);
                 *ui = DVec3::new(
@@ -219,6 +222,26 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             .constants(state, &self.material, self.wall_kind);
         self.r_max = state.radius.iter().cloned().fold(0.0, f64::max);
         self.force_rebuild = true;
+    }
+
+    /// Re-sort the grains in slabs one cell thick (the order of
+    /// `settle.order = "slabs"`) in the periodic box `lx` x `ly` (m), keeping
+    /// their ids and contact history ([`State::resort`]); the neighbour list
+    /// is rebuilt at the next step. A bed already in that order is left as
+    /// it is. Returns whether the order changed. Its time counts as the
+    /// neighbour-list stage's.
+    pub fn resort(&mut self, state: &mut State, lx: f64, ly: f64) -> bool {
+        let t0 = Instant::now();
+        let cell = 2.0 * state.radius.iter().cloned().fold(0.0, f64::max);
+        let order = crate::engine::neighbor::slab_order(&state.pos, cell, lx, ly);
+        let changed = order.iter().enumerate().any(|(k, &o)| k != o);
+        if changed {
+            state.resort(&order);
+            self.set_properties(state);
+            self.nl = Default::default();
+        }
+        self.times.add(Stage::Neighbor, t0.elapsed());
+        changed
     }
 
     /// Time step, s.
@@ -352,6 +375,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 &mut state.fluctuation,
                 &state.pos,
                 &state.fixed,
+                &state.id,
                 state.flow.z_zero,
                 state.step,
             );
@@ -574,7 +598,7 @@ mod turbulence_tests {
         let (spin, steps) = (5 * lag, 3000);
         let mut hist: Vec<Vec<DVec3>> = Vec::new();
         for s in 0..(spin + steps) as u64 {
-            t.advance(&mut u, &pos, &fixed, 0.0, s);
+            t.advance(&mut u, &pos, &fixed, &[], 0.0, s);
             if s as usize >= spin {
                 hist.push(u.clone());
             }
@@ -610,6 +634,7 @@ mod turbulence_tests {
             &mut u,
             &[DVec3::new(0.0, 0.0, -0.01), DVec3::ZERO],
             &[false, true],
+            &[],
             0.0,
             0,
         );

@@ -23,8 +23,13 @@ use std::path::{Path, PathBuf};
 pub const MAGIC: &[u8; 9] = b"BEDLOADCK";
 /// Version of the checkpoint format this build reads and writes.
 /// (2: the state with its contact history; 3: the state gained `fluctuation`;
-/// 4: the state gained `class`, the grain class of each particle.)
-pub const FORMAT_VERSION: u32 = 4;
+/// 4: the state gained `class`, the grain class of each particle; 5: the
+/// state gained `id`, its last field, the particle id of each slot.)
+pub const FORMAT_VERSION: u32 = 5;
+/// The oldest format this build still reads: a format-4 payload is a
+/// format-5 one without the `id` field, which postcard writes last, as one
+/// byte (an empty vector: slots are ids).
+pub const OLDEST_READ: u32 = 4;
 const HEADER_LEN: usize = 9 + 4 + 8 + 8 + 8;
 
 /// File name of the latest checkpoint in a run directory.
@@ -78,9 +83,9 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(State, u64), InputError> {
     }
     let u64_at = |o: usize| u64::from_le_bytes(bytes[o..o + 8].try_into().unwrap());
     let version = u32::from_le_bytes(bytes[9..13].try_into().unwrap());
-    if version != FORMAT_VERSION {
+    if !(OLDEST_READ..=FORMAT_VERSION).contains(&version) {
         return Err(bad(format!(
-            "format version {version}, but this bedload {} reads version {FORMAT_VERSION}; resume it with the bedload version that wrote it",
+            "format version {version}, but this bedload {} reads versions {OLDEST_READ} to {FORMAT_VERSION}; resume it with the bedload version that wrote it",
             env!("CARGO_PKG_VERSION")
         )));
     }
@@ -105,6 +110,14 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(State, u64), InputError> {
             "corrupt: checksum mismatch (the data was damaged after it was written)".into(),
         ));
     }
+    let upgraded;
+    let payload = if version == 4 {
+        // format 4 lacks the last field, `id`: an empty vector is one 0 byte
+        upgraded = [payload, &[0u8]].concat();
+        &upgraded[..]
+    } else {
+        payload
+    };
     let s: State =
         postcard::from_bytes(payload).map_err(|e| bad(format!("corrupt: cannot decode ({e})")))?;
     let n = s.pos.len();
@@ -124,7 +137,13 @@ pub fn decode(bytes: &[u8], what: &str) -> Result<(State, u64), InputError> {
             .iter()
             .all(|p| p.0 < p.1 && (p.1 as usize) < n)
         && s.contacts.pairs.windows(2).all(|w| w[0] < w[1]);
-    if lens.iter().any(|&l| l != n) || !keys_ok {
+    let ids_ok = s.id.is_empty()
+        || (s.id.len() == n && {
+            let mut seen = vec![false; n];
+            s.id.iter()
+                .all(|&p| (p as usize) < n && !std::mem::replace(&mut seen[p as usize], true))
+        });
+    if lens.iter().any(|&l| l != n) || !keys_ok || !ids_ok {
         return Err(bad("corrupt: inconsistent particle arrays".into()));
     }
     Ok((s, hash))
@@ -255,5 +274,36 @@ mod tests {
         v[9] = 9;
         let e = decode(&v, "x").unwrap_err().to_string();
         assert!(e.contains("format version 9"), "{e}");
+    }
+
+    /// A checkpoint of format 4 (before `id`) still resumes: the same
+    /// payload without the last byte, the empty `id`.
+    #[test]
+    fn format_4_decodes_with_slots_as_ids() {
+        let ck = sample();
+        let b = encode(&ck, 3);
+        assert_eq!(*b.last().unwrap(), 0, "an empty id vector is one 0 byte");
+        let payload = &b[HEADER_LEN..b.len() - 1];
+        let mut v4 = b[..HEADER_LEN].to_vec();
+        v4[9..13].copy_from_slice(&4u32.to_le_bytes());
+        v4[21..29].copy_from_slice(&(payload.len() as u64).to_le_bytes());
+        v4[29..37].copy_from_slice(&fnv1a(payload).to_le_bytes());
+        v4.extend_from_slice(payload);
+        let (back, h) = decode(&v4, "x").unwrap();
+        assert_eq!((back, h), (ck, 3));
+    }
+
+    /// Ids are kept, and must be a permutation of the slots.
+    #[test]
+    fn ids_round_trip_and_are_checked() {
+        let mut ck = sample();
+        ck.id = vec![2, 0, 1];
+        let (back, _) = decode(&encode(&ck, 1), "x").unwrap();
+        assert_eq!(back.id, vec![2, 0, 1]);
+        for bad in [vec![0, 0, 1], vec![0, 1, 3], vec![0, 1]] {
+            ck.id = bad;
+            let e = decode(&encode(&ck, 1), "x").unwrap_err().to_string();
+            assert!(e.contains("inconsistent"), "{e}");
+        }
     }
 }

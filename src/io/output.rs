@@ -216,18 +216,22 @@ impl Snapshots {
     ) -> std::io::Result<Self> {
         std::fs::create_dir_all(dir)?;
         let n = state.len();
-        let d: Vec<f64> = state.radius.iter().map(|r| 2.0 * r).collect();
+        // every array in particle-id order (the slots' order unless the flow
+        // re-sorts the grains, `neighbor.resort_every`)
+        let slots = state.slots_by_id();
+        let d: Vec<f64> = by_id(&slots, n).map(|k| 2.0 * state.radius[k]).collect();
         npy::write_array(
             &dir.join("diameter.npy"),
             Dtype::F64,
             &[n],
             &npy::f64_bytes(&d),
         )?;
-        let fx: Vec<u8> = state.fixed.iter().map(|&f| f as u8).collect();
+        let fx: Vec<u8> = by_id(&slots, n).map(|k| state.fixed[k] as u8).collect();
         npy::write_array(&dir.join("fixed.npy"), Dtype::U8, &[n], &fx)?;
         if !state.class.is_empty() {
             // a mixture: the class index of each grain (`particles.classes`)
-            npy::write_array(&dir.join("class.npy"), Dtype::U8, &[n], &state.class)?;
+            let class: Vec<u8> = by_id(&slots, n).map(|k| state.class[k]).collect();
+            npy::write_array(&dir.join("class.npy"), Dtype::U8, &[n], &class)?;
         }
         let fdt = match precision {
             Precision::F32 => Dtype::F32,
@@ -271,10 +275,14 @@ impl OutputSink for Snapshots {
         let p = self.precision;
         // wrapped positions with matching image counters
         let (lx, ly) = (self.lx, self.ly);
-        let mut imgs: Vec<u8> = Vec::with_capacity(state.len() * 8);
+        let n = state.len();
+        let mut imgs: Vec<u8> = Vec::with_capacity(n * 8);
+        // rows in particle-id order
+        let slots = state.slots_by_id();
         Self::vec3(
             &mut self.buf,
-            state.pos.iter().zip(state.image.iter()).map(|(q, im)| {
+            by_id(&slots, n).map(|k| {
+                let (q, im) = (state.pos[k], state.image[k]);
                 let (fx, fy) = ((q.x / lx).floor(), (q.y / ly).floor());
                 imgs.extend_from_slice(&(im[0] + fx as i32).to_le_bytes());
                 imgs.extend_from_slice(&(im[1] + fy as i32).to_le_bytes());
@@ -284,9 +292,11 @@ impl OutputSink for Snapshots {
         );
         self.pos.append(&self.buf)?;
         self.image.append(&imgs)?;
-        Self::vec3(&mut self.buf, state.vel.iter().map(|v| v.to_array()), p);
+        let vel = by_id(&slots, n).map(|k| state.vel[k].to_array());
+        Self::vec3(&mut self.buf, vel, p);
         self.vel.append(&self.buf)?;
-        Self::vec3(&mut self.buf, state.omega.iter().map(|v| v.to_array()), p);
+        let omega = by_id(&slots, n).map(|k| state.omega[k].to_array());
+        Self::vec3(&mut self.buf, omega, p);
         self.omega.append(&self.buf)?;
         // time last: a frame counts once its time is written
         self.time.append(&row.time.to_le_bytes())?;
@@ -304,6 +314,12 @@ impl OutputSink for Snapshots {
         }
         Ok(())
     }
+}
+
+/// The slots of particles 0..n in id order ([`State::slots_by_id`]; the
+/// identity when `slots` is `None`).
+fn by_id(slots: &Option<Vec<usize>>, n: usize) -> impl Iterator<Item = usize> + '_ {
+    (0..n).map(move |p| slots.as_ref().map_or(p, |s| s[p]))
 }
 
 /// The current UTC time as RFC 3339 (no external crate).

@@ -51,7 +51,8 @@ pub(crate) fn check_finite(st: &State) -> Option<String> {
         let (p, v, w) = (st.pos[i], st.vel[i], st.omega[i]);
         if !(p.is_finite() && v.is_finite() && w.is_finite()) {
             return Some(format!(
-                "particle {i} has non-finite values: position {p:?}, velocity {v:?}, angular velocity {w:?}"
+                "particle {} has non-finite values: position {p:?}, velocity {v:?}, angular velocity {w:?}",
+                st.id_of(i)
             ));
         }
     }

@@ -10,7 +10,9 @@ use crate::error::RunError;
 use crate::io::output::{Manifest, OutputSink, SeriesCsv, SeriesRow, Snapshots};
 use crate::protocol::checks::{check_finite, guard};
 use crate::protocol::observer::{Observer, Progress};
-use crate::protocol::phases::{checkpoint_every, forced_rebuild, output_frame, write_checkpoint};
+use crate::protocol::phases::{
+    checkpoint_every, forced_rebuild, output_frame, resort, write_checkpoint,
+};
 use crate::protocol::run::Session;
 use std::time::Instant;
 
@@ -165,6 +167,11 @@ pub(crate) fn flow(
             output_frame(ses, st, &mut series, snaps.as_mut(), &row)?;
             stepper.times.add(Stage::Output, t0.elapsed());
             if st.phase_step < total_steps {
+                if cfg.neighbor.resort_every > 0
+                    && st.frames.is_multiple_of(cfg.neighbor.resort_every)
+                {
+                    resort(cfg, st, stepper);
+                }
                 // a possible checkpoint point: rebuild here in every run
                 forced_rebuild(stepper, st);
                 let stopping = ses.stop_requested();

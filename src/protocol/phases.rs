@@ -259,6 +259,14 @@ fn renumber(cfg: &Config, st: &mut State, stepper: &mut Stepper, obs: &mut dyn O
     ));
 }
 
+/// Re-sort the grains of a flowing bed in slabs (`neighbor.resort_every`,
+/// [`Stepper::resort`]). Done only at output frames, before the forced
+/// rebuild that precedes any checkpoint, so a resumed run re-sorts at the
+/// same steps as an uninterrupted one.
+pub(crate) fn resort(cfg: &Config, st: &mut State, stepper: &mut Stepper) {
+    stepper.resort(st, cfg.domain.lx, cfg.domain.ly);
+}
+
 /// Save the bed as `bed.csv` (reusable by other runs).
 fn save_bed(ses: &Session, st: &State) -> Result<(), RunError> {
     let (cfg, p) = (ses.cfg, ses.paths.bed());

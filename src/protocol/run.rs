@@ -94,6 +94,10 @@ fn check_not_running(dir: &Path, obs: &mut dyn Observer) -> Result<(), InputErro
     }
 }
 
+/// Beds from this many grains on get a note when they do not re-sort
+/// (`neighbor.resort_every`): their pair data outgrow the last-level cache.
+const RESORT_HINT_N: usize = 100_000;
+
 /// Run a whole simulation into `dir`.
 pub fn run(
     cfg: &Config,
@@ -117,6 +121,14 @@ pub fn run(
     let min_d = st.radius.iter().cloned().fold(f64::INFINITY, f64::min) * 2.0;
     check_dt(cfg, min_d)?;
     if let Some(msg) = crate::protocol::preflight::dt_note(cfg, min_d) {
+        tracing::info!("{msg}");
+        obs.note(&msg);
+    }
+    if st.len() >= RESORT_HINT_N && cfg.neighbor.resort_every == 0 && cfg.time.duration > 0.0 {
+        let msg = format!(
+            "{} grains and neighbor.resort_every = 0: a flowing bed this large wears its memory order down and slows (2.6x with a third of the grains moved, docs/performance.md); neighbor.resort_every = 1 re-sorts it at each output frame",
+            st.len()
+        );
         tracing::info!("{msg}");
         obs.note(&msg);
     }

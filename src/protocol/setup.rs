@@ -132,8 +132,8 @@ pub fn read_particle_csv(path: &Path) -> Result<ParticleSet, InputError> {
     Ok(set)
 }
 
-/// Write a particle CSV with full (round-trip) precision; a mixture's
-/// state gains the `class` column.
+/// Write a particle CSV with full (round-trip) precision, one row per
+/// particle in id order; a mixture's state gains the `class` column.
 pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io::Result<()> {
     use std::fmt::Write as _;
     let mut s = String::with_capacity(st.len() * 200);
@@ -141,7 +141,9 @@ pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io:
     let ncol = if classes { 12 } else { 11 };
     s.push_str(&COLUMNS[..ncol].join(","));
     s.push('\n');
-    for i in 0..st.len() {
+    let slots = st.slots_by_id();
+    for p in 0..st.len() {
+        let i = slots.as_ref().map_or(p, |s| s[p]);
         let p = st.pos[i];
         let (x, y) = (p.x.rem_euclid(lx), p.y.rem_euclid(ly));
         let (v, w) = (st.vel[i], st.omega[i]);
