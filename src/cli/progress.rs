@@ -15,9 +15,14 @@ pub const DEFAULT_EVERY: f64 = 30.0;
 /// not given.
 pub const EVERY_ENV: &str = "BEDLOAD_PROGRESS_EVERY";
 
-/// The flow phase evaluates the fluid forces, which the settle phase does
-/// not: about 15% more wall time per step (docs/performance.md).
-const FLOW_COST_VS_SETTLE: f64 = 1.15;
+/// Wall time of a simulated second of the flow against one of the settle
+/// phase at its latest pace: the flow adds the fluid forces, but the bed it
+/// starts from is at rest and rebuilds its neighbour list less often than a
+/// packing bed, and on the `demo` preset (paper-3's bed) it ran 1.14x
+/// faster than the end of the settling (docs/performance.md, "How right the
+/// ETA is over a run"; the 1.15x slower once assumed here put the run
+/// estimate 31% long).
+const FLOW_COST_VS_SETTLE: f64 = 1.0 / 1.14;
 
 /// The interval between plain progress lines: `--progress-every`, else
 /// `BEDLOAD_PROGRESS_EVERY`, else 30 s.
