@@ -237,8 +237,9 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         let changed = order.iter().enumerate().any(|(k, &o)| k != o);
         if changed {
             state.resort(&order);
+            // the new slots' constants; the list (its count of builds kept)
+            // is rebuilt from scratch at the next step (`force_rebuild`)
             self.set_properties(state);
-            self.nl = Default::default();
         }
         self.times.add(Stage::Neighbor, t0.elapsed());
         changed
