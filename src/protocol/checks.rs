@@ -81,12 +81,14 @@ pub(crate) fn guard(
     }
     if stats.max_overlap > cfg.guard.max_overlap_d50 * d50 {
         let (i, j, ov) = stepper.worst_overlap(st);
+        // particles by id (the rows of the outputs), not by slot
+        let id = st.id_of(i);
         let who = match j {
-            Some(j) => format!("particles {i} and {j}"),
-            None => format!("particle {i} and the wall"),
+            Some(j) => format!("particles {id} and {}", st.id_of(j)),
+            None => format!("particle {id} and the wall"),
         };
         return Err(blow(format!(
-            "overlap of {who} is {:.3e} m = {:.4} d50 > guard.max_overlap_d50 = {} (velocity of {i}: {:?} m/s); reduce time.dt",
+            "overlap of {who} is {:.3e} m = {:.4} d50 > guard.max_overlap_d50 = {} (velocity of {id}: {:?} m/s); reduce time.dt",
             ov,
             ov / d50,
             cfg.guard.max_overlap_d50,
