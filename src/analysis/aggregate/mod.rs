@@ -164,20 +164,13 @@ pub fn aggregate_with(
             }
         }
     }
-    let mut tag = if notes.is_empty() {
-        String::new()
-    } else {
-        format!(" [SCALED: {}]", notes.join("; "))
-    };
+    let mut stale = String::new();
     if !opts.stale.is_empty() {
         let w = format!(
             "runs {} were kept from an earlier sweep made with other options (their config.toml differs from what the sweep asks for now); `bedload sweep ... --force` redoes them",
             opts.stale.join(", ")
         );
-        tag.push_str(&format!(
-            " [STALE: {} from other options]",
-            opts.stale.join(", ")
-        ));
+        stale = format!(" [STALE: {} from other options]", opts.stale.join(", "));
         warnings.push(w);
     }
     let rows: Vec<AggregateRow> = summaries
@@ -201,6 +194,10 @@ pub fn aggregate_with(
         })
         .collect();
     let fit_rows: Vec<&AggregateRow> = rows.iter().filter(|r| r.in_fits).collect();
+    // Table 3 and the figures show every run; Table 4 fits only `fit_rows`,
+    // so it is marked only for the scaled runs among those
+    let tag = scale_tag(rows.iter()) + &stale;
+    let fit_tag = scale_tag(fit_rows.iter().copied()) + &stale;
     let tau: Vec<f64> = fit_rows.iter().map(|r| r.tau_star).collect();
     let q: Vec<f64> = fit_rows.iter().map(|r| r.q_star).collect();
     let lin = match stats::fit_eq15_linearised(&tau, &q) {
@@ -263,7 +260,7 @@ pub fn aggregate_with(
         (lin.as_ref(), nl.as_ref(), rough.as_ref()),
         (tau_c_r, brownlie, re_p),
         &fit_rows,
-        &tag,
+        &fit_tag,
         fit_iv.as_ref(),
     )?);
 
@@ -300,4 +297,69 @@ pub fn aggregate_with(
     std::fs::write(&p, serde_json::to_string_pretty(&agg)?)
         .with_context(|| format!("cannot write {}", p.display()))?;
     Ok(agg)
+}
+
+/// The SCALED mark of a table or figure of `rows`: none when no run is
+/// scaled; the note alone when every run is scaled the same way (" [SCALED:
+/// N/10, T/10]"); else each scaled run's label with its note, so that a
+/// table of full-length runs with one shortened run says which it is.
+fn scale_tag<'a>(rows: impl Iterator<Item = &'a AggregateRow>) -> String {
+    let (mut total, mut scaled) = (0, Vec::<(&str, &str)>::new());
+    for r in rows {
+        total += 1;
+        if let Some(n) = &r.scale_note {
+            scaled.push((&r.label, n));
+        }
+    }
+    if scaled.is_empty() {
+        return String::new();
+    }
+    let same = scaled.iter().all(|s| s.1 == scaled[0].1);
+    if scaled.len() == total && same {
+        return format!(" [SCALED: {}]", scaled[0].1);
+    }
+    let parts: Vec<String> = scaled
+        .iter()
+        .map(|(l, n)| format!("run {l}: {n}"))
+        .collect();
+    format!(" [SCALED: {}]", parts.join("; "))
+}
+
+#[cfg(test)]
+mod scale_tag_tests {
+    use super::*;
+
+    fn row(label: &str, note: Option<&str>) -> AggregateRow {
+        AggregateRow {
+            label: label.into(),
+            tau_star: 0.1,
+            q_star: 0.03,
+            q_star_std: None,
+            eta_mm: 30.0,
+            s_eta_d50: None,
+            z_e_d50: None,
+            s_e_d50: None,
+            z_e_laplace_d50: None,
+            z_e_over_s_eta: None,
+            better_fit: None,
+            events: 0,
+            in_fits: true,
+            scale_note: note.map(String::from),
+            intervals: None,
+        }
+    }
+
+    /// Unmarked without scaled runs; the bare note when all are scaled
+    /// alike; the run named when only some are (a full-length Table 2 with
+    /// a shortened 3a: Table 3 names 3a, Table 4 fitted without it is bare).
+    #[test]
+    fn the_scaled_mark_names_the_runs_it_concerns() {
+        let full = [row("1", None), row("3", None)];
+        assert_eq!(scale_tag(full.iter()), "");
+        let short = [row("1", Some("T/10")), row("3", Some("T/10"))];
+        assert_eq!(scale_tag(short.iter()), " [SCALED: T/10]");
+        let mixed = [row("1", None), row("3", None), row("3a", Some("T = 10 s"))];
+        assert_eq!(scale_tag(mixed.iter()), " [SCALED: run 3a: T = 10 s]");
+        assert_eq!(scale_tag(mixed[..2].iter()), "");
+    }
 }
