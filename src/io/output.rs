@@ -318,7 +318,7 @@ impl OutputSink for Snapshots {
 
 /// The slots of particles 0..n in id order ([`State::slots_by_id`]; the
 /// identity when `slots` is `None`).
-fn by_id(slots: &Option<Vec<usize>>, n: usize) -> impl Iterator<Item = usize> + '_ {
+pub(crate) fn by_id(slots: &Option<Vec<usize>>, n: usize) -> impl Iterator<Item = usize> + '_ {
     (0..n).map(move |p| slots.as_ref().map_or(p, |s| s[p]))
 }
 

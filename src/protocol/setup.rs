@@ -142,8 +142,7 @@ pub fn write_particle_csv(path: &Path, st: &State, lx: f64, ly: f64) -> std::io:
     s.push_str(&COLUMNS[..ncol].join(","));
     s.push('\n');
     let slots = st.slots_by_id();
-    for p in 0..st.len() {
-        let i = slots.as_ref().map_or(p, |s| s[p]);
+    for i in crate::io::output::by_id(&slots, st.len()) {
         let p = st.pos[i];
         let (x, y) = (p.x.rem_euclid(lx), p.y.rem_euclid(ly));
         let (v, w) = (st.vel[i], st.omega[i]);
