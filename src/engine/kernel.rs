@@ -7,7 +7,7 @@
 //! Coulomb cap, the spring rotation's special cases) turned into per-lane
 //! selects. It is compiled three times, for AVX-512 (8 lanes), AVX2 (4) and
 //! the baseline (2 lanes, SSE2 on x86-64), and the path is chosen at run
-//! time from the CPU's features ([`KernelPath`]).
+//! time from the CPU's features and vendor ([`KernelPath`]).
 //!
 //! Each chunk runs in two passes: pass 1 tests every candidate's distance
 //! and ends the contacts that do not touch, `L` candidates at a time and
@@ -56,10 +56,41 @@ impl KernelPath {
 
     /// The paths chosen by default, in order of preference: those measured
     /// faster than the scalar kernel on the bench bed (docs/performance.md,
-    /// CPU time per step, 1 thread, medians of 5: AVX-512 0.88-0.92x the
-    /// scalar kernel's, AVX2 0.93-1.02x (faster with the fluid on, even
-    /// without), 2 lanes 1.3x, so the 2-lane path is never chosen).
+    /// CPU time per step, 1 thread, medians of 5, on an Intel Xeon: AVX-512
+    /// 0.88-0.92x the scalar kernel's, AVX2 0.93-1.02x (faster with the
+    /// fluid on, even without), 2 lanes 1.3x, so the 2-lane path is never
+    /// chosen).
     const PREFERRED: [KernelPath; 3] = [KernelPath::Avx512, KernelPath::Avx2, KernelPath::Scalar];
+
+    /// The order on AMD CPUs: AVX2 first. On an AMD EPYC of the Zen 4
+    /// generation (family 25, model 17), which has AVX-512, the AVX-512 path
+    /// ran at 0.69x the AVX2 path's particle-steps per second (3000-grain
+    /// bench bed, no fluid, 1 thread, three alternating rounds) and at
+    /// 0.80x on the 15 000-grain bed of run 3b with the fluid on: Zen 4
+    /// executes 512-bit instructions as two 256-bit halves, and its
+    /// 512-bit gathers and scatters, which that path uses to fetch and
+    /// store the lanes, are slow (docs/performance.md, "Kernel paths on
+    /// an AMD CPU with AVX-512"). Every path gives the same bits, so the
+    /// order changes only the speed.
+    const PREFERRED_AMD: [KernelPath; 3] =
+        [KernelPath::Avx2, KernelPath::Avx512, KernelPath::Scalar];
+
+    /// Whether the CPU's vendor string (CPUID leaf 0) is AMD's.
+    fn cpu_is_amd() -> bool {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: CPUID leaf 0 exists on every x86-64 CPU
+            #[allow(unused_unsafe)]
+            let r = unsafe { std::arch::x86_64::__cpuid(0) };
+            let mut v = [0u8; 12];
+            v[..4].copy_from_slice(&r.ebx.to_le_bytes());
+            v[4..8].copy_from_slice(&r.edx.to_le_bytes());
+            v[8..].copy_from_slice(&r.ecx.to_le_bytes());
+            &v == b"AuthenticAMD"
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        false
+    }
 
     /// Whether this CPU can run the path.
     pub fn available(self) -> bool {
@@ -74,7 +105,8 @@ impl KernelPath {
         }
     }
 
-    /// The preferred path this CPU can run; `BEDLOAD_KERNEL=scalar|portable|avx2|avx512`
+    /// The preferred path this CPU can run (AVX-512, then AVX2, then the
+    /// scalar kernel; on AMD CPUs AVX2 first); `BEDLOAD_KERNEL=scalar|portable|avx2|avx512`
     /// forces one (if available).
     pub fn detect() -> KernelPath {
         if let Ok(v) = std::env::var("BEDLOAD_KERNEL") {
@@ -87,7 +119,12 @@ impl KernelPath {
                 tracing::warn!("BEDLOAD_KERNEL={v}: unknown (scalar, portable, avx2, avx512)");
             }
         }
-        KernelPath::PREFERRED
+        let order = if KernelPath::cpu_is_amd() {
+            KernelPath::PREFERRED_AMD
+        } else {
+            KernelPath::PREFERRED
+        };
+        order
             .into_iter()
             .find(|p| p.available())
             .unwrap_or(KernelPath::Scalar)
