@@ -11,7 +11,9 @@
 # 4. the physics readings and additions on run 3 (paper-3-readings/), in
 #    units of the bootstrap error and of the run-to-run scatter
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
-#    realisation A), and against the paper's values for run 3.
+#    realisation A), and against the paper's values for run 3;
+# 5. the bed thickness of runs 3, 3a and 3b against both readings of the
+#    grain sizes (bed_heights.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
@@ -38,4 +40,5 @@ done
 python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
     --paper docs/validation/report/table3.csv \
     | python3 "$S/insert.py" readings "$DOC"
+python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"
