@@ -50,10 +50,29 @@ fn settled_3000_grain_bed_has_plausible_packing_and_height() {
         .sum();
     let phi = solid / (0.350 * 0.085 * (z1 - z0));
     assert!((0.55..=0.66).contains(&phi), "solid fraction {phi}");
-    // thickness: solid volume / (phi * area) = 27 mm of packed grains, plus the
-    // rough surface: the tracker's bed level (mean of 5 bin maxima) is
-    // 28-38 mm (the paper's bed is about 36 mm thick, 5 d50)
-    assert!(s.z_bed > 0.028 && s.z_bed < 0.038, "z_bed = {}", s.z_bed);
+    // thickness: the grains' solid volume over phi times the area is the
+    // packed thickness, 22 mm of solid (3000 grains drawn by number with
+    // median 7.1 mm: E[d^3] = d50^3 exp(4.5 ln^2 1.2) before the cut) so
+    // 33-40 mm for phi 0.66-0.55 (the paper's bed is about 36.8 mm thick,
+    // 5 d50); the tracker's bed level (mean of 5 bin maxima of the grain
+    // tops) lies between that and one d50 above it
+    let v_all: f64 = bed
+        .diameter
+        .iter()
+        .map(|d| std::f64::consts::PI / 6.0 * d.powi(3))
+        .sum();
+    let area = 0.350 * 0.085;
+    assert!(
+        (v_all / area - 0.0219).abs() < 0.0005,
+        "solid {} m",
+        v_all / area
+    );
+    let (lo, hi) = (v_all / (0.66 * area), v_all / (0.55 * area) + d50);
+    assert!(
+        s.z_bed > lo && s.z_bed < hi,
+        "z_bed = {} outside [{lo}, {hi}]",
+        s.z_bed
+    );
 }
 
 /// `settle.order`: the slab and Morton renumberings of the settled grains

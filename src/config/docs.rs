@@ -51,7 +51,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "particles.size.weighting",
-        "\"volume\" (sieve curve: d50 by mass) or \"number\"",
+        "\"number\" (d50 the number median; default) or \"volume\" (sieve curve: d50 by mass)",
     ),
     (
         "particles.size.truncation",

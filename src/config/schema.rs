@@ -77,7 +77,8 @@ pub enum SizeDistribution {
     List,
 }
 
-/// Whether `d50`/`sigma_g` describe the number or volume (mass) distribution.
+/// Whether `d50`/`sigma_g` describe the number or volume (mass) distribution
+/// (default: number).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Weighting {
@@ -95,7 +96,9 @@ pub struct Size {
     pub d50: f64,
     /// Geometric standard deviation sigma_g.
     pub sigma_g: f64,
-    /// `volume` (sieve curve, default) or `number`.
+    /// `number` (d50 the number median, default: the reading the paper's
+    /// bed heights support, docs/validation.md) or `volume` (d50 the sieve,
+    /// by-mass median).
     pub weighting: Weighting,
     /// Truncation of ln d about the median, in units of ln(sigma_g).
     pub truncation: f64,
@@ -556,7 +559,7 @@ impl Default for Size {
             distribution: SizeDistribution::Lognormal,
             d50: 7.1e-3,
             sigma_g: 1.2,
-            weighting: Weighting::Volume,
+            weighting: Weighting::Number,
             truncation: 2.5,
             diameters: Vec::new(),
         }

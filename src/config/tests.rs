@@ -107,9 +107,15 @@ density = 2000.0
     // the written config reads back to the same value
     let back = Config::from_toml_str(&c.to_commented_toml(), "back", &[]).unwrap();
     assert_eq!(back, c);
-    // the largest grain: 7.1 mm exp(-3 ln^2 1.2) exp(2.5 ln 1.2) by number
-    let dmax = 7.1e-3 * (-3.0 * 1.2f64.ln().powi(2)).exp() * 1.2f64.powf(2.5);
+    // the largest grain: 7.1 mm exp(2.5 ln 1.2) with the sizes drawn by
+    // number (the default), and with d50 a volume median 7.1 mm
+    // exp(-3 ln^2 1.2) exp(2.5 ln 1.2), the number median times the cut
+    let dmax = 7.1e-3 * 1.2f64.powf(2.5);
     assert!((c.max_diameter() / dmax - 1.0).abs() < 1e-12);
+    let mut by_volume = c.clone();
+    by_volume.particles.size.weighting = Weighting::Volume;
+    let dmax = 7.1e-3 * (-3.0 * 1.2f64.ln().powi(2)).exp() * 1.2f64.powf(2.5);
+    assert!((by_volume.max_diameter() / dmax - 1.0).abs() < 1e-12);
     for (set, key) in [
         ("particles.classes[0].fraction", "fraction = 0.4"),
         ("particles.classes[1].d50", "d50 = -3.55e-3"),
