@@ -136,9 +136,11 @@ fn late_errors_are_refused_before_anything_is_written() {
             "{args:?} wrote something"
         );
     }
-    // 1e-5 s with the smallest grain's 15.66 us contact: 1.6 steps (< 3)
+    // 1e-5 s with the smallest grain's Hertz contact at 1 m/s (demo's
+    // smallest grain 4.523 mm, grain sizes by number: 17.30 us) is 1.7
+    // steps (< 3)
     let (_, _, err) = bedload(&["config", "demo", "--set", "time.dt=1e-5"], d);
-    assert!(err.contains("in only 1.6 steps"), "{err}");
+    assert!(err.contains("in only 1.7 steps"), "{err}");
     // truncation 0 is allowed: every grain has the median diameter
     let (code, toml, err) = bedload(
         &["config", "demo", "--set", "particles.size.truncation=0"],

@@ -92,8 +92,9 @@ fn drawn_class_fractions_match_the_config_within_binomial_error() {
     assert!(sd_phi < 0.01, "{sd_phi}");
     assert!((phi - 0.3).abs() < 4.0 * sd_phi, "{phi} +- {sd_phi}");
     // a class draws from its own law: every coarse grain inside its
-    // truncation 4 mm * exp(-3 ln^2 1.3 +- 2.5 ln 1.3)
-    let med = 4e-3 * (-3.0 * 1.3f64.ln().powi(2)).exp();
+    // truncation 4 mm * exp(+- 2.5 ln 1.3) (grain sizes by number, the
+    // default weighting: 4 mm is the class's number median)
+    let med = 4e-3;
     let (lo, hi) = (med / 1.3f64.powf(2.5), med * 1.3f64.powf(2.5));
     assert!(d
         .iter()
