@@ -28,6 +28,9 @@ for run in "$SWEEP"/*/; do
     if [ -f "$DEST/$l/analysis/summary.json" ] && cmp -s "$run/manifest.json" "$DEST/$l/manifest.json"; then
         echo "run $l: already collected"; continue
     fi
+    # a run collected elsewhere and copied in for the sweep to keep (the
+    # number-weighted run 3 of paper-full-number): no snapshots to analyse
+    [ -f "$run/snapshots/time.npy" ] || { echo "run $l: no snapshots here (collected elsewhere?), skipped"; continue; }
     echo "run $l: analysing"
     "$B" analyze "$run" --readings > /dev/null
     rm -rf "$DEST/$l"; mkdir -p "$DEST/$l/analysis"

@@ -13,7 +13,9 @@
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
 #    realisation A), and against the paper's values for run 3;
 # 5. the bed thickness of runs 3, 3a and 3b against both readings of the
-#    grain sizes (bed_heights.py).
+#    grain sizes (bed_heights.py);
+# 6. the study at the default grain sizes (by number, paper-full-number/)
+#    beside the same runs by volume and the paper (number_study.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
@@ -41,4 +43,5 @@ python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.
     --paper docs/validation/report/table3.csv \
     | python3 "$S/insert.py" readings "$DOC"
 python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
+python3 "$S/number_study.py" "$S" | python3 "$S/insert.py" number-study "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"

@@ -1,0 +1,109 @@
+#!/usr/bin/env python3
+"""The study of Table 2 at the default grain sizes (drawn by number, since
+2026-12-20) beside the same runs with grain sizes by volume and the paper,
+from the collected runs.
+
+For each run of paper-full-number/ that has been collected (run 3 is
+paper-3-readings/number-weighting, which has that run's keys), the row gives
+q*, eta, s_eta/d50 and z~_e/s_eta with their block-bootstrap intervals, the
+same run of paper-full/ (grain sizes by volume) and the paper's Table 3.
+Below it, the transport law of eq. 15 fitted to the runs 1-7 collected in
+both studies (the same runs in each), by least squares on
+q*^(2/3) = a_q^(2/3) (tau* - tau_c*): a_q = slope^1.5, tau_c* =
+-intercept/slope, with the paper's a_q 2.59 and tau_c* 0.051.
+
+usage: number_study.py STUDY_DIR   (docs/validation/study) > table.md
+"""
+import csv
+import json
+import sys
+from pathlib import Path
+
+ORDER = ["1", "2", "3", "4", "5", "6", "7", "3a", "3b"]
+# the keys of summary.json's intervals, how to print them, the paper's
+# column of docs/validation/report/table3.csv
+QUANT = [
+    ("q_star", "{:.4f}", "q_star_paper"),
+    ("eta_mm", "{:.2f}", "eta_mm_paper"),
+    ("s_eta_d50", "{:.3f}", "s_eta_d50_paper"),
+    ("z_e_over_s_eta", "{:.2f}", "z_e_over_s_eta_paper"),
+]
+
+
+def summary(run):
+    f = run / "analysis" / "summary.json"
+    return json.loads(f.read_text()) if f.is_file() else None
+
+
+def fit(points):
+    """(a_q, tau_c*) of eq. 15 from [(tau*, q*)], or None below 3 runs."""
+    if len(points) < 3:
+        return None
+    xs = [t for t, _ in points]
+    ys = [q ** (2.0 / 3.0) for _, q in points]
+    n = len(xs)
+    mx, my = sum(xs) / n, sum(ys) / n
+    sxx = sum((x - mx) ** 2 for x in xs)
+    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    icpt = my - slope * mx
+    return slope**1.5, -icpt / slope
+
+
+def main(study):
+    s = Path(study)
+    with open(s.parent / "report" / "table3.csv") as f:
+        paper = {r["run"]: r for r in csv.DictReader(f)}
+    rows, law, in_law = [], {"number": [], "volume": []}, []
+    for label in ORDER:
+        num = s / "paper-full-number" / label
+        if label == "3" and not (num / "analysis" / "summary.json").is_file():
+            num = s / "paper-3-readings" / "number-weighting"
+        sn, sv = summary(num), summary(s / "paper-full" / label)
+        if sn is None:
+            continue
+        cells = [label, f"{sn['run']['tau_star']:.4f}"]
+        for key, fmt, pkey in QUANT:
+            iv = sn["intervals"][key]
+            c = f"**{fmt.format(iv['estimate'])}** [{fmt.format(iv['lo'])}, {fmt.format(iv['hi'])}]"
+            v = fmt.format(sv["intervals"][key]["estimate"]) if sv else "-"
+            p = paper.get(label, {}).get(pkey, "")
+            p = fmt.format(float(p)) if p else "-"
+            cells.append(f"{c} / {v} / {p}")
+        cells.append(str(sn["entrainment"]["events"]))
+        rows.append("| " + " | ".join(cells) + " |")
+        if label in ("1", "2", "3", "4", "5", "6", "7") and sv is not None:
+            t = sn["run"]["tau_star"]
+            law["number"].append((t, sn["intervals"]["q_star"]["estimate"]))
+            law["volume"].append((t, sv["intervals"]["q_star"]["estimate"]))
+            in_law.append(label)
+    print(
+        "| run | tau* | q* | eta (mm) | s_eta/d50 | z~_e/s_eta | events (by number) |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    print("\n".join(rows))
+    print()
+    fn, fv = fit(law["number"]), fit(law["volume"])
+    runs = ", ".join(sorted(in_law))
+    if fn and fv:
+        print(
+            f"Eq. 15 fitted to runs {runs} (least squares on q*^(2/3)): by number "
+            f"a_q = {fn[0]:.2f}, tau_c* = {fn[1]:.4f}; by volume, the same runs, "
+            f"a_q = {fv[0]:.2f}, tau_c* = {fv[1]:.4f}; paper 2.59 and 0.051."
+        )
+    else:
+        print(f"Eq. 15 needs three of runs 1-7 in both studies; collected by number: {runs or 'none'}.")
+    print()
+    print(
+        "(Each cell: **grain sizes by number**, the default, with its block-bootstrap "
+        "interval / the same run with grain sizes by volume (paper-full/) / the paper's "
+        "Table 3. Run 3 by number is paper-3-readings/number-weighting. Written by "
+        "`python3 docs/validation/study/number_study.py docs/validation/study`.)"
+    )
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 2:
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(sys.argv[1]))
