@@ -29,10 +29,13 @@ run against the paper's values for the reference run: the relative
 difference and the difference in units of one run's scatter, sigma_d /
 sqrt 2 (the paper's number is one realisation; ours is another). A value
 within 2 of those units is reproduced; the last column says whether q*, eta
-and s_eta are reproduced together, the question of issue 17.
+and s_eta are reproduced together, the question of issue 17. The paper's
+run is the reference's label unless --paper-run names another (the
+reference number-weighting is the paper's run 3).
 
 usage: effects.py REF_RUN_DIR [RUN_DIR ...] [--replica LABEL=RUN_DIR ...]
-                  [--pairs A.json=SWEEP_DIR] [--paper TABLE3_CSV] > table.md
+                  [--pairs A.json=SWEEP_DIR] [--paper TABLE3_CSV]
+                  [--paper-run RUN] > table.md
 Each RUN_DIR is a collected run (docs/validation/study/collect.sh):
 RUN_DIR/analysis/summary.json. The label of a run is its directory name.
 """
@@ -65,6 +68,7 @@ def main(argv):
         print(__doc__, file=sys.stderr)
         return 2
     runs, replicas, pairs_from, paper_csv, it = [], [], [], None, iter(argv)
+    paper_run = None
     for a in it:
         if a == "--replica":
             label, d = next(it).split("=", 1)
@@ -73,6 +77,8 @@ def main(argv):
             pairs_from.append(next(it).split("=", 1))
         elif a == "--paper":
             paper_csv = next(it)
+        elif a == "--paper-run":
+            paper_run = next(it)
         else:
             runs.append((Path(a).name, a))
     (ref_label, ref_dir), others = runs[0], runs[1:]
@@ -100,7 +106,8 @@ def main(argv):
     if pairs_from or replicas:
         sig = scatter_table(ref_label, ref, rows, pairs(ref, replicas, pairs_from))
         if paper_csv:
-            paper_table(ref_label, rows, sig, paper_of(paper_csv, ref_label))
+            paper_run = paper_run or ref_label
+            paper_table(paper_run, rows, sig, paper_of(paper_csv, paper_run))
     return 0
 
 

@@ -14,7 +14,9 @@
 #    realisation A), and against the paper's values for run 3;
 # 5. the bed thickness of runs 3, 3a and 3b against both readings of the
 #    grain sizes (bed_heights.py);
-# 6. the study at the default grain sizes (by number, paper-full-number/)
+# 6. the readings around the default: the number-* runs of
+#    paper-3-readings/ against the run number-weighting (effects.py);
+# 7. the study at the default grain sizes (by number, paper-full-number/)
 #    beside the same runs by volume and the paper (number_study.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
@@ -42,6 +44,16 @@ done
 python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
     --paper docs/validation/report/table3.csv \
     | python3 "$S/insert.py" readings "$DOC"
+# the readings around the default (grain sizes by number since
+# 2026-12-20): the number-* runs against the run number-weighting
+set --
+for l in $(sed -n 's/^label = "\(number-.*\)"/\1/p' examples/sweeps/paper-3-readings.toml); do
+    [ "$l" = number-weighting ] && continue
+    [ -f "$S/paper-3-readings/$l/analysis/summary.json" ] && set -- "$@" "$S/paper-3-readings/$l"
+done
+python3 "$S/effects.py" "$S/paper-3-readings/number-weighting" "$@" --pairs "$S/replica-5998111.json=$S/paper-full" \
+    --paper docs/validation/report/table3.csv --paper-run 3 \
+    | python3 "$S/insert.py" readings-number "$DOC"
 python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
 python3 "$S/number_study.py" "$S" | python3 "$S/insert.py" number-study "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"
