@@ -9,7 +9,9 @@ grain, the packing being the same, so 3b (15 000 grains) is that line
 extended. The number-weighted bed is measured at 3000 grains
 (paper-3-readings/number-weighting); at 10 000 and 15 000 its height per
 added grain is the volume-weighted one times the ratio of the two beds'
-mean grain volumes (mean d^3 over bed.csv), the packing again the same.
+mean grain volumes (mean d^3 over bed.csv), the packing again the same,
+until runs 3a and 3b of paper-full-number/ (grain sizes by number) are
+collected: then they are measured, with the scaled value beside them.
 Every number is in mm and in nominal d50 (7.1 mm).
 
 usage: bed_heights.py STUDY_DIR   (docs/validation/study) > table.md
@@ -51,6 +53,11 @@ def main(study):
         num = en + (n - 3000) * per_grain * ratio
         vm = "measured" if label in ("3", "3a") else "extended"
         nm = "measured" if label == "3" else "scaled"
+        # the thick beds of the study at the default grain sizes, once run
+        measured = s / "paper-full-number" / label / "analysis" / "summary.json"
+        if label != "3" and measured.is_file():
+            num = eta_mm(s / "paper-full-number" / label)
+            nm = f"measured; scaled {en + (n - 3000) * per_grain * ratio:.1f}"
         print(
             f"| {label} | {n} | {paper} d50 | {vol:.1f} mm = **{vol / D50_MM:.1f} d50** ({vm}) "
             f"| {num:.1f} mm = **{num / D50_MM:.1f} d50** ({nm}) |"
