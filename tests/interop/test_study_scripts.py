@@ -1,0 +1,32 @@
+"""The scripts of docs/validation/study/ that compute numbers, not just
+tables: their fits recover known parameters from synthetic data."""
+import importlib.util
+from pathlib import Path
+
+import pytest
+
+STUDY = Path(__file__).resolve().parents[2] / "docs" / "validation" / "study"
+
+
+def load(name):
+    spec = importlib.util.spec_from_file_location(name, STUDY / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_number_study_fit_recovers_eq15():
+    # q* = a_q (tau* - tau_c*)^1.5 exactly, at the paper's tau* of runs 1-7:
+    # the least-squares line through q*^(2/3) is exact, so a_q and tau_c*
+    # come back to rounding
+    fit = load("number_study").fit
+    a_q, tau_c = 2.59, 0.051
+    taus = [0.1193, 0.1052, 0.1044, 0.0915, 0.0908, 0.0844, 0.0757]
+    got = fit([(t, a_q * (t - tau_c) ** 1.5) for t in taus])
+    assert got == pytest.approx((a_q, tau_c), rel=1e-9)
+    # the transport of a bed that needs a higher stress to move (tau_c*
+    # 0.065) at half the rate (a_q / 2): both recovered, not the paper's
+    got = fit([(t, 1.295 * (t - 0.065) ** 1.5) for t in taus])
+    assert got == pytest.approx((1.295, 0.065), rel=1e-9)
+    # fewer than three runs: no fit
+    assert fit([(0.1, 0.01), (0.12, 0.02)]) is None
