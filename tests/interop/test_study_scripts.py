@@ -30,3 +30,18 @@ def test_number_study_fit_recovers_eq15():
     assert got == pytest.approx((1.295, 0.065), rel=1e-9)
     # fewer than three runs: no fit
     assert fit([(0.1, 0.01), (0.12, 0.02)]) is None
+
+
+def test_number_study_fit_recovers_eq18():
+    # s_eta/d50 = a_eta (tau* - 0.051)^b_eta exactly: the log-log line is
+    # exact, so the paper's 0.84 and 0.29 come back to rounding
+    fit = load("number_study").fit_eq18
+    taus = [0.1193, 0.1052, 0.1044, 0.0915, 0.0908, 0.0844, 0.0757]
+    got = fit([(t, 0.84 * (t - 0.051) ** 0.29) for t in taus])
+    assert got == pytest.approx((0.84, 0.29), rel=1e-9)
+    # a flatter law is recovered as flatter, at another tau_c* as asked
+    got = fit([(t, 0.6 * (t - 0.06) ** 0.2) for t in taus], tau_c=0.06)
+    assert got == pytest.approx((0.6, 0.2), rel=1e-9)
+    # a run at or below tau_c* has no excess stress to take the log of
+    assert fit([(0.05, 0.3), (0.1, 0.35), (0.12, 0.4)]) is None
+    assert fit([(0.1, 0.3), (0.12, 0.35)]) is None

@@ -3,11 +3,14 @@
 # collected runs in this folder, by one command (from the repository root):
 #   sh docs/validation/study/make.sh
 # 1. the generated report (Tables 3 and 4 with intervals, the figures, the
-#    analysis readings tables, a verdict per claim) from paper-full/
-#    (docs/validation/make.sh);
+#    analysis readings tables, a verdict per claim) of the study at the
+#    default grain sizes (by number), paper-full-number/
+#    (docs/validation/make.sh), and the same report of the study with grain
+#    sizes by volume, paper-full/ (the default until 2026-12-20), into
+#    docs/validation/report-volume/report.md;
 # 2. the two realisations of runs 1, 3 and 7 (replicas.py);
 # 3. every run's 5-s windows against its bootstrap (windows.py), Table 2's
-#    runs and then the readings;
+#    runs by volume, the readings, and Table 2's runs at the default;
 # 4. the physics readings and additions on run 3 (paper-3-readings/), in
 #    units of the bootstrap error and of the run-to-run scatter
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
@@ -24,9 +27,15 @@ set -eu
 S=docs/validation/study
 DOC=docs/validation.md
 [ -f "$DOC" ] || { echo "study/make.sh: run it from the repository root" >&2; exit 2; }
-sh docs/validation/make.sh "$S/paper-full"
+sh docs/validation/make.sh "$S/paper-full-number"
+B=${BEDLOAD:-target/release/bedload}
+VOL=docs/validation/report-volume
+rm -rf "$VOL"
+"$B" report "$S/paper-full" --out "$VOL" > /dev/null
+rm -f "$VOL"/*.svg
 python3 "$S/replicas.py" "$S/replica-5998111.json" "$S/paper-full" | python3 "$S/insert.py" replicas "$DOC"
-{ python3 "$S/windows.py" "$S/paper-full"; echo; echo "The readings of run 3 (paper-3-readings/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings"; } | python3 "$S/insert.py" windows "$DOC"
+{ python3 "$S/windows.py" "$S/paper-full"; echo; echo "The readings of run 3 (paper-3-readings/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings"
+    echo; echo "The study at the default grain sizes (paper-full-number/):"; echo; python3 "$S/windows.py" "$S/paper-full-number"; } | python3 "$S/insert.py" windows "$DOC"
 # the readings in the order of the sweep file; two are replicas of run 3,
 # other realisations of the same physics: seed-2 (another bed) and
 # frames-10ms (frames every 10 ms, which changes the bits: docs/analysis.md)

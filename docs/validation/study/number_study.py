@@ -10,12 +10,18 @@ same run of paper-full/ (grain sizes by volume) and the paper's Table 3.
 Below it, the transport law of eq. 15 fitted to the runs 1-7 collected in
 both studies (the same runs in each), by least squares on
 q*^(2/3) = a_q^(2/3) (tau* - tau_c*): a_q = slope^1.5, tau_c* =
--intercept/slope, with the paper's a_q 2.59 and tau_c* 0.051.
+-intercept/slope, with the paper's a_q 2.59 and tau_c* 0.051; and the
+roughness law of eq. 18, s_eta/d50 = a_eta (tau* - tau_c*)^b_eta, fitted at
+the paper's tau_c* = 0.051 (least squares on the logarithms) to both
+studies and to the paper's own Table 3 values: the generated report fits
+eq. 18 at each study's own fitted tau_c*, so a bed that needs a higher
+stress to move shows a flatter law there even with the same roughness.
 
 usage: number_study.py STUDY_DIR   (docs/validation/study) > table.md
 """
 import csv
 import json
+import math
 import sys
 from pathlib import Path
 
@@ -49,11 +55,26 @@ def fit(points):
     return slope**1.5, -icpt / slope
 
 
+def fit_eq18(points, tau_c=0.051):
+    """(a_eta, b_eta) of eq. 18 from [(tau*, s_eta/d50)] at a given tau_c*,
+    least squares on ln s_eta = ln a_eta + b_eta ln(tau* - tau_c*); None
+    below 3 runs or with a tau* at or below tau_c*."""
+    if len(points) < 3 or any(t <= tau_c for t, _ in points):
+        return None
+    xs = [math.log(t - tau_c) for t, _ in points]
+    ys = [math.log(s) for _, s in points]
+    n = len(xs)
+    mx, my = sum(xs) / n, sum(ys) / n
+    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+    return math.exp(my - slope * mx), slope
+
+
 def main(study):
     s = Path(study)
     with open(s.parent / "report" / "table3.csv") as f:
         paper = {r["run"]: r for r in csv.DictReader(f)}
     rows, law, in_law = [], {"number": [], "volume": []}, []
+    rough = {"number": [], "volume": [], "paper": []}
     for label in ORDER:
         num = s / "paper-full-number" / label
         if label == "3" and not (num / "analysis" / "summary.json").is_file():
@@ -76,6 +97,9 @@ def main(study):
             law["number"].append((t, sn["intervals"]["q_star"]["estimate"]))
             law["volume"].append((t, sv["intervals"]["q_star"]["estimate"]))
             in_law.append(label)
+            rough["number"].append((t, sn["intervals"]["s_eta_d50"]["estimate"]))
+            rough["volume"].append((t, sv["intervals"]["s_eta_d50"]["estimate"]))
+            rough["paper"].append((t, float(paper[label]["s_eta_d50_paper"])))
     print(
         "| run | tau* | q* | eta (mm) | s_eta/d50 | z~_e/s_eta | events (by number) |"
     )
@@ -92,6 +116,15 @@ def main(study):
         )
     else:
         print(f"Eq. 15 needs three of runs 1-7 in both studies; collected by number: {runs or 'none'}.")
+    rn, rv, rp = (fit_eq18(rough[k]) for k in ("number", "volume", "paper"))
+    if rn and rv and rp:
+        print()
+        print(
+            f"Eq. 18 fitted to the same runs at the paper's tau_c* = 0.051 (least squares on "
+            f"the logarithms): by number a_eta = {rn[0]:.3f}, b_eta = {rn[1]:.3f}; by volume "
+            f"a_eta = {rv[0]:.3f}, b_eta = {rv[1]:.3f}; the paper's Table 3 values the same way "
+            f"a_eta = {rp[0]:.3f}, b_eta = {rp[1]:.3f} (its Table 4: 0.84 and 0.29)."
+        )
     print()
     print(
         "(Each cell: **grain sizes by number**, the default, with its block-bootstrap "
