@@ -23,18 +23,26 @@ standard error (the replicas show the bootstrap understates the scatter,
 and one or two pairs can fall below it by chance); a quantity without a
 pair gets that floor.
 
+--pair DIR_A=DIR_B adds the pair of two collected runs that are
+realisations of one run (a run on a second bed, say) to the pairs; as
+sigma_d is relative, pairs from a study with other grain sizes count too.
+
 With --paper TABLE3_CSV as well (the table3.csv `bedload report` writes,
 with the paper's values in its *_paper columns), a third table sets every
 run against the paper's values for the reference run: the relative
 difference and the difference in units of one run's scatter, sigma_d /
-sqrt 2 (the paper's number is one realisation; ours is another). A value
+sqrt 2 (the paper's number is one realisation; ours is another), with
+sigma_d the pairs' relative scatter times the paper's |value| (the scatter
+of a run at the level tested, not at the reference's: a reading that
+doubles q* has twice the reference's scatter in q*), and never below the
+run's own bootstrap standard error. A value
 within 2 of those units is reproduced; the last column says whether q*, eta
 and s_eta are reproduced together, the question of issue 17. The paper's
 run is the reference's label unless --paper-run names another (the
 reference number-weighting is the paper's run 3).
 
 usage: effects.py REF_RUN_DIR [RUN_DIR ...] [--replica LABEL=RUN_DIR ...]
-                  [--pairs A.json=SWEEP_DIR] [--paper TABLE3_CSV]
+                  [--pairs A.json=SWEEP_DIR] [--pair DIR_A=DIR_B ...] [--paper TABLE3_CSV]
                   [--paper-run RUN] > table.md
 Each RUN_DIR is a collected run (docs/validation/study/collect.sh):
 RUN_DIR/analysis/summary.json. The label of a run is its directory name.
@@ -68,6 +76,7 @@ def main(argv):
         print(__doc__, file=sys.stderr)
         return 2
     runs, replicas, pairs_from, paper_csv, it = [], [], [], None, iter(argv)
+    dir_pairs = []
     paper_run = None
     for a in it:
         if a == "--replica":
@@ -75,6 +84,8 @@ def main(argv):
             replicas.append((label, d))
         elif a == "--pairs":
             pairs_from.append(next(it).split("=", 1))
+        elif a == "--pair":
+            dir_pairs.append(next(it).split("=", 1))
         elif a == "--paper":
             paper_csv = next(it)
         elif a == "--paper-run":
@@ -103,8 +114,8 @@ def main(argv):
     print(f"Each cell: the estimate, its 95 % block-bootstrap interval and, in "
           f"parentheses, its difference from {ref_label} over the combined "
           f"standard error sqrt(se^2 + se_ref^2).")
-    if pairs_from or replicas:
-        sig = scatter_table(ref_label, ref, rows, pairs(ref, replicas, pairs_from))
+    if pairs_from or replicas or dir_pairs:
+        sig = scatter_table(ref_label, ref, rows, pairs(ref, replicas, pairs_from, dir_pairs))
         if paper_csv:
             paper_run = paper_run or ref_label
             paper_table(paper_run, rows, sig, paper_of(paper_csv, paper_run))
@@ -135,8 +146,9 @@ def paper_of(table3_csv, label):
 def paper_table(ref_label, rows, sig, paper):
     print()
     print(f"Against the paper's run {ref_label}: each run's difference from the paper's value, "
-          "relative and (in parentheses) in units of one run's scatter, sigma_d / sqrt 2; "
-          "bold where it is more than 2 of those units (not reproduced).")
+          "relative and (in parentheses) in units of one run's scatter, sigma_d / sqrt 2 with "
+          "sigma_d the pairs' relative scatter at the paper's value (never below the run's own "
+          "bootstrap standard error); bold where it is more than 2 of those units (not reproduced).")
     print()
     print("| run | " + " | ".join(n for _, n, _ in QUANTITIES) + " | q*, eta and s_eta together |")
     print("|" + "---|" * (len(QUANTITIES) + 2))
@@ -150,7 +162,11 @@ def paper_table(ref_label, rows, sig, paper):
                 cells.append("-")
                 continue
             x, y = r[k][0], paper[k]
-            z = (x - y) / (sig[k][0] / math.sqrt(2.0))
+            # one run's scatter at the paper's level, never below the run's
+            # own bootstrap error
+            rms = sig[k][2]
+            one = max(rms * abs(y) / math.sqrt(2.0), r[k][1]) if rms is not None else r[k][1]
+            z = (x - y) / one
             rel = (x - y) / abs(y)
             cell = f"{rel:+.1%} ({z:+.1f})"
             if abs(z) > 2:
@@ -161,10 +177,14 @@ def paper_table(ref_label, rows, sig, paper):
         print(f"| {label} | " + " | ".join(cells) + f" | {'yes' if ok else 'no'} |")
 
 
-def pairs(ref, replicas, pairs_from):
+def pairs(ref, replicas, pairs_from, dir_pairs=()):
     """(label, {quantity: (a, b)}) of every pair of realisations."""
     out = [(f"{l} against the reference", {k: (load(d)[k][0], ref[k][0]) for k, _, _ in QUANTITIES})
            for l, d in replicas]
+    for da, db in dir_pairs:
+        a, b = load(da), load(db)
+        out.append((f"{Path(da).name} against {Path(db).parent.name}/{Path(db).name}",
+                     {k: (a[k][0], b[k][0]) for k, _, _ in QUANTITIES}))
     for a_json, sweep in pairs_from:
         rec = json.loads(Path(a_json).read_text())
         for label, ra in rec["runs"].items():
@@ -189,12 +209,13 @@ def scatter_table(ref_label, ref, rows, prs):
         if rel:
             s = math.sqrt(sum(r * r for r in rel) / len(rel)) * abs(ref[k][0])
             how = f"{len(rel)} pair{'s' if len(rel) > 1 else ''}"
+            rms = s / abs(ref[k][0])
             if s < floor:
                 how = f"bootstrap floor; {how}: {fmt.format(s)}"
                 s = floor
-            sig[k] = (s, how)
+            sig[k] = (s, how, rms)
         else:
-            sig[k] = (floor, "bootstrap floor; no pair")
+            sig[k] = (floor, "bootstrap floor; no pair", None)
     print()
     print("In units of the run-to-run scatter: (x - " + ref_label + ") / sigma_d, with sigma_d "
           "the standard deviation of the difference between two realisations, from "

@@ -60,7 +60,11 @@ for l in $(sed -n 's/^label = "\(number-.*\)"/\1/p' examples/sweeps/paper-3-read
     [ "$l" = number-weighting ] && continue
     [ -f "$S/paper-3-readings/$l/analysis/summary.json" ] && set -- "$@" "$S/paper-3-readings/$l"
 done
+# the run-to-run scatter from the same five pairs as above (relative, so
+# the pairs by volume count): realisation A against B of runs 1, 3 and 7,
+# and seed-2 and frames-10ms against run 3
 python3 "$S/effects.py" "$S/paper-3-readings/number-weighting" "$@" --pairs "$S/replica-5998111.json=$S/paper-full" \
+    --pair "$S/paper-3-readings/seed-2=$S/paper-full/3" --pair "$S/paper-3-readings/frames-10ms=$S/paper-full/3" \
     --paper docs/validation/report/table3.csv --paper-run 3 \
     | python3 "$S/insert.py" readings-number "$DOC"
 python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
