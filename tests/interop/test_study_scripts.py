@@ -45,3 +45,43 @@ def test_number_study_fit_recovers_eq18():
     # a run at or below tau_c* has no excess stress to take the log of
     assert fit([(0.05, 0.3), (0.1, 0.35), (0.12, 0.4)]) is None
     assert fit([(0.1, 0.3), (0.12, 0.35)]) is None
+
+
+def _run(tmp, name, values, se=1e-4, events=100):
+    """A collected run: analysis/summary.json with the six quantities."""
+    import json
+
+    d = tmp / name
+    (d / "analysis").mkdir(parents=True)
+    iv = {k: {"estimate": v, "se": se, "lo": v - 2 * se, "hi": v + 2 * se} for k, v in values.items()}
+    (d / "analysis" / "summary.json").write_text(
+        json.dumps({"intervals": iv, "entrainment": {"events": events}})
+    )
+    return str(d)
+
+
+def test_effects_scales_the_scatter_by_the_paper_value(tmp_path, capsys):
+    # Two pairs of realisations that differ by 10% of their mean in every
+    # quantity: sigma_d is 10% of a value, one run's scatter 10% / sqrt 2.
+    # Against the paper's 0.033, a run at 0.036 is 0.003 / (0.1 * 0.033 /
+    # sqrt 2) = 1.29 one-run scatters off, whatever the reference's level
+    # (0.02 here, which would give 2.1 and call it not reproduced).
+    eff = load("effects")
+    keys = ["q_star", "eta_mm", "s_eta_d50", "z_e_d50", "s_e_d50", "z_e_over_s_eta"]
+    vals = lambda q: {k: (q if k == "q_star" else 1.0) for k in keys}  # noqa: E731
+    ref = _run(tmp_path, "ref", vals(0.02))
+    run = _run(tmp_path, "reading", vals(0.036))
+    # (2.1 - 1.9) / 2 = 0.1 and (1.05 - 0.95) / 1 = 0.1
+    pa, pb = _run(tmp_path, "pa", {k: 2.1 for k in keys}), _run(tmp_path, "pb", {k: 1.9 for k in keys})
+    qa, qb = _run(tmp_path, "qa", {k: 1.05 for k in keys}), _run(tmp_path, "qb", {k: 0.95 for k in keys})
+    t3 = tmp_path / "table3.csv"
+    t3.write_text("run," + ",".join(k + "_paper" for k in keys) + "\n3,0.033,1,1,1,1,1\n")
+    assert eff.main([ref, run, "--pair", f"{pa}={pb}", "--pair", f"{qa}={qb}",
+                     "--paper", str(t3), "--paper-run", "3"]) == 0
+    out = capsys.readouterr().out
+    row = [l for l in out.splitlines() if l.startswith("| reading |")][-1]
+    assert "+9.1% (+1.3)" in row, row
+    # and the effect against the reference in units of sigma_d at the
+    # reference's level: (0.036 - 0.02) / (0.1 * 0.02) = 8.0
+    row = [l for l in out.splitlines() if l.startswith("| reading |")][-2]
+    assert "**+8.0**" in row, row
