@@ -20,7 +20,10 @@
 # 6. the readings around the default: the number-* runs of
 #    paper-3-readings/ against the run number-weighting (effects.py);
 # 7. the study at the default grain sizes (by number, paper-full-number/)
-#    beside the same runs by volume and the paper (number_study.py).
+#    beside the same runs by volume and the paper (number_study.py);
+# 8. Table 2 with the two untuned readings that reproduced run 3
+#    (paper-full-sieve-threshold/) beside the default and the paper
+#    (combination.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
@@ -69,4 +72,5 @@ python3 "$S/effects.py" "$S/paper-3-readings/number-weighting" "$@" --pairs "$S/
     | python3 "$S/insert.py" readings-number "$DOC"
 python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
 python3 "$S/number_study.py" "$S" | python3 "$S/insert.py" number-study "$DOC"
+python3 "$S/combination.py" "$S" paper-full-sieve-threshold | python3 "$S/insert.py" sieve-threshold "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"

@@ -1,0 +1,97 @@
+#!/usr/bin/env python3
+"""Table 2 with a combination of readings (a sweep collected into
+STUDY_DIR/NAME, e.g. paper-full-sieve-threshold) beside the same runs at
+the default (paper-full-number/) and the paper's Table 3: q* with its
+block-bootstrap interval, eta, s_eta/d50, z~_e/s_eta at the trigger frame
+(the default reading) and at the last stationary frame (readings.csv),
+and eq. 15 fitted to the runs 1-7 collected (number_study.fit).
+
+usage: combination.py STUDY_DIR NAME > table.md
+"""
+import csv
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+ORDER = ["1", "2", "3", "4", "5", "6", "7"]
+
+
+def _number_study():
+    spec = importlib.util.spec_from_file_location("number_study", Path(__file__).with_name("number_study.py"))
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def summary(run):
+    f = run / "analysis" / "summary.json"
+    return json.loads(f.read_text()) if f.is_file() else None
+
+
+def last_stationary(run):
+    with open(run / "analysis" / "readings.csv", newline="") as f:
+        for row in csv.DictReader(f):
+            if row["reading"] == "event frame = last-stationary":
+                return float(row["z_e_over_s_eta"])
+    return None
+
+
+def main(study, name):
+    s = Path(study)
+    with open(s.parent / "report" / "table3.csv") as f:
+        paper = {r["run"]: r for r in csv.DictReader(f)}
+    print("| run | tau* | q* | eta (mm) | s_eta/d50 | z~_e/s_eta, trigger frame | last stationary frame | events |")
+    print("|---|---|---|---|---|---|---|---|")
+    law, dflt, runs = [], [], []
+    for label in ORDER:
+        run = s / name / label
+        sc = summary(run)
+        if sc is None:
+            continue
+        num = s / "paper-full-number" / label
+        sn = summary(num)
+        p = paper[label]
+        iv = sc["intervals"]
+        q = iv["q_star"]
+        cells = [
+            label,
+            f"{sc['run']['tau_star']:.4f}",
+            f"**{q['estimate']:.4f}** [{q['lo']:.4f}, {q['hi']:.4f}] / "
+            f"{sn['intervals']['q_star']['estimate']:.4f} / {float(p['q_star_paper']):.4f}",
+            f"**{iv['eta_mm']['estimate']:.2f}** / {sn['intervals']['eta_mm']['estimate']:.2f} / "
+            f"{float(p['eta_mm_paper']):.2f}",
+            f"**{iv['s_eta_d50']['estimate']:.3f}** / {sn['intervals']['s_eta_d50']['estimate']:.3f} / "
+            f"{float(p['s_eta_d50_paper']):.3f}",
+            f"**{iv['z_e_over_s_eta']['estimate']:.2f}** / {sn['intervals']['z_e_over_s_eta']['estimate']:.2f} / "
+            f"{float(p['z_e_over_s_eta_paper']):.2f}",
+            f"**{last_stationary(run):.2f}** / {last_stationary(num):.2f}",
+            str(sc["entrainment"]["events"]),
+        ]
+        print("| " + " | ".join(cells) + " |")
+        t = sc["run"]["tau_star"]
+        law.append((t, q["estimate"]))
+        dflt.append((t, sn["intervals"]["q_star"]["estimate"]))
+        runs.append(label)
+    print()
+    fit = _number_study().fit
+    fc, fd = fit(law), fit(dflt)
+    if fc:
+        print(f"Eq. 15 fitted to runs {', '.join(sorted(runs))} (least squares on q*^(2/3)): with the "
+              f"combination a_q = {fc[0]:.2f}, tau_c* = {fc[1]:.4f}; at the default, the same runs, "
+              f"a_q = {fd[0]:.2f}, tau_c* = {fd[1]:.4f}; paper 2.59 and 0.051.")
+    else:
+        print(f"Eq. 15 needs three of runs 1-7; collected: {', '.join(runs) or 'none'}.")
+    print()
+    print(f"(Each cell: **{name}** / the same run at the default (paper-full-number/) / the paper's "
+          "Table 3; the last stationary frame has no paper column, the paper's -1.95 etc. being "
+          f"its only reading. Written by `python3 docs/validation/study/combination.py "
+          f"docs/validation/study {name}`.)")
+    return 0
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        print(__doc__, file=sys.stderr)
+        sys.exit(2)
+    sys.exit(main(sys.argv[1], sys.argv[2]))
