@@ -10,7 +10,6 @@ usage: combination.py STUDY_DIR NAME > table.md
 """
 import csv
 import importlib.util
-import json
 import sys
 from pathlib import Path
 
@@ -24,9 +23,8 @@ def _number_study():
     return mod
 
 
-def summary(run):
-    f = run / "analysis" / "summary.json"
-    return json.loads(f.read_text()) if f.is_file() else None
+NS = _number_study()
+summary = NS.summary
 
 
 def last_stationary(run):
@@ -74,8 +72,7 @@ def main(study, name):
         dflt.append((t, sn["intervals"]["q_star"]["estimate"]))
         runs.append(label)
     print()
-    fit = _number_study().fit
-    fc, fd = fit(law), fit(dflt)
+    fc, fd = NS.fit(law), NS.fit(dflt)
     if fc:
         print(f"Eq. 15 fitted to runs {', '.join(sorted(runs))} (least squares on q*^(2/3)): with the "
               f"combination a_q = {fc[0]:.2f}, tau_c* = {fc[1]:.4f}; at the default, the same runs, "

@@ -207,9 +207,9 @@ def scatter_table(ref_label, ref, rows, prs):
         # fall below it by chance
         floor = math.sqrt(2.0) * ref[k][1]
         if rel:
-            s = math.sqrt(sum(r * r for r in rel) / len(rel)) * abs(ref[k][0])
+            rms = math.sqrt(sum(r * r for r in rel) / len(rel))
+            s = rms * abs(ref[k][0])
             how = f"{len(rel)} pair{'s' if len(rel) > 1 else ''}"
-            rms = s / abs(ref[k][0])
             if s < floor:
                 how = f"bootstrap floor; {how}: {fmt.format(s)}"
                 s = floor

@@ -41,17 +41,19 @@ def summary(run):
     return json.loads(f.read_text()) if f.is_file() else None
 
 
+def line(xs, ys):
+    """(slope, intercept) of the least-squares line through (xs, ys)."""
+    n = len(xs)
+    mx, my = sum(xs) / n, sum(ys) / n
+    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
+    return slope, my - slope * mx
+
+
 def fit(points):
     """(a_q, tau_c*) of eq. 15 from [(tau*, q*)], or None below 3 runs."""
     if len(points) < 3:
         return None
-    xs = [t for t, _ in points]
-    ys = [q ** (2.0 / 3.0) for _, q in points]
-    n = len(xs)
-    mx, my = sum(xs) / n, sum(ys) / n
-    sxx = sum((x - mx) ** 2 for x in xs)
-    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
-    icpt = my - slope * mx
+    slope, icpt = line([t for t, _ in points], [q ** (2.0 / 3.0) for _, q in points])
     return slope**1.5, -icpt / slope
 
 
@@ -61,12 +63,8 @@ def fit_eq18(points, tau_c=0.051):
     below 3 runs or with a tau* at or below tau_c*."""
     if len(points) < 3 or any(t <= tau_c for t, _ in points):
         return None
-    xs = [math.log(t - tau_c) for t, _ in points]
-    ys = [math.log(s) for _, s in points]
-    n = len(xs)
-    mx, my = sum(xs) / n, sum(ys) / n
-    slope = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sum((x - mx) ** 2 for x in xs)
-    return math.exp(my - slope * mx), slope
+    slope, icpt = line([math.log(t - tau_c) for t, _ in points], [math.log(s) for _, s in points])
+    return math.exp(icpt), slope
 
 
 def main(study):
