@@ -28,7 +28,7 @@ fn lift_on_a_fixed_sphere_equals_the_hand_calculation() {
     c.flow.lift.coefficient = 0.2;
     c.flow.tau_star = Some(0.1);
     c.domain.gravity = [0.0, 0.0, -G];
-    let mut flow = LogLawFlow::from_config(&c);
+    let mut flow = LogLawFlow::from_config(&c, c.particles.size.d50);
     flow.drag = false;
     let (u_tau, z0) = (flow.u_tau, flow.z0);
     let (z, z_zero) = (0.012, 0.002);
@@ -76,7 +76,7 @@ fn rise(factor: f64) -> f64 {
     c.flow.tau_star = Some(0.1);
     // resting on the wall, zero plane at the wall: u_bottom = 0 and
     // F_L = 1/2 rho_f C_L A (u_tau/kappa)^2 ln^2((d + z0)/z0), linear in tau*
-    let f = LogLawFlow::from_config(&c);
+    let f = LogLawFlow::from_config(&c, c.particles.size.d50);
     let area = std::f64::consts::PI / 4.0 * D * D;
     let lift_1 =
         0.5 * 1000.0 * 0.2 * area * (f.u_tau / 0.41).powi(2) * ((D + f.z0) / f.z0).ln().powi(2);

@@ -259,6 +259,24 @@ throttle = 1
     assert!(err.contains("slurm.throttle"), "{err}");
 }
 
+/// docs/config.md section 6 is `bedload config demo` as the binary prints it
+/// now: every key, its default and its description.
+#[test]
+fn the_config_reference_shows_the_demo_preset_as_printed() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let (code, printed, err) = bedload(&["config", "demo"], root);
+    assert_eq!(code, 0, "{err}");
+    let doc = std::fs::read_to_string(root.join("docs/config.md")).unwrap();
+    let start = doc
+        .find("# bedload run configuration (all SI units).")
+        .expect("docs/config.md shows the demo preset");
+    let end = start + doc[start..].find("```").unwrap();
+    assert!(
+        doc[start..end] == printed,
+        "docs/config.md section 6 differs from `bedload config demo`: regenerate it"
+    );
+}
+
 /// Every example the repository ships is valid as it stands: each sweep
 /// file of examples/sweeps/ plans (`sweep --dry-run`, from the repository
 /// root as their headers say) with every run it names, and each scene of

@@ -37,8 +37,9 @@ fn sphere_settles_at_the_drag_law_terminal_velocity() {
 #[test]
 fn drag_on_a_resting_sphere_in_the_log_law() {
     let c = Config::preset("paper-3").unwrap();
-    let f = LogLawFlow::from_config(&c);
     let d50: f64 = 7.1e-3;
+    let f = LogLawFlow::from_config(&c, c.particles.size.d50);
+    assert_eq!((f.z1, f.z0), (2.0 * d50, 3.5 * d50 / 30.0));
     // u_tau = sqrt(0.1044 * 1650 * 9.81 * 7.1e-3 / 1000) = 0.10951 m/s
     let u_tau = (0.1044f64 * 1650.0 * 9.81 * 7.1e-3 / 1000.0).sqrt();
     assert!((f.u_tau - u_tau).abs() < 1e-12 && (u_tau - 0.10951).abs() < 1e-4);
@@ -77,6 +78,35 @@ fn drag_on_a_resting_sphere_in_the_log_law() {
     let expect = 0.5 * 1000.0 * cd * std::f64::consts::PI / 4.0 * d50 * d50 * u * ur;
     let got = f.force(DVec3::new(0.0, 0.0, z), v, d50, s, z_zero, DVec3::ZERO);
     assert!((got - expect).length() < 1e-12 * expect.length());
+}
+
+/// `flow.length_scale = "sieve"`: the log law's lengths in units of the
+/// grains' sieve (volume) median. Diameters 6, 6, 8 and 10 mm have volumes
+/// 216, 216, 512 and 1000 mm^3 (1944 in all); half, 972, is reached 28/1000
+/// of the way through the 10 mm grain, interpolated from 8 mm: L = 8.056 mm,
+/// so z1 = 2 L = 16.112 mm and z0 = 3.5 L / 30 = 0.9399 mm. The default
+/// takes the nominal d50 = 7.1 mm whatever the grains.
+#[test]
+fn the_flow_lengths_follow_the_sieve_median_of_the_grains() {
+    let d = [6e-3, 6e-3, 8e-3, 10e-3];
+    let pos: Vec<DVec3> = (0..4)
+        .map(|k| DVec3::new(0.02 * k as f64, 0.05, 0.01))
+        .collect();
+    let st = state(&pos, &[DVec3::ZERO; 4], &d);
+    let mut c = Config::preset("paper-3").unwrap();
+    let s = Stepper::from_config(&c, &st);
+    assert_eq!(
+        (s.forcing.flow.z1, s.forcing.flow.z0),
+        (2.0 * 7.1e-3, 3.5 * 7.1e-3 / 30.0)
+    );
+    c = Config::load("paper-3", &["flow.length_scale=\"sieve\"".into()]).unwrap();
+    let l = c.flow_length(&st.radius);
+    assert!((l - 8.056e-3).abs() < 1e-15, "{l}");
+    let s = Stepper::from_config(&c, &st);
+    assert!((s.forcing.flow.z1 - 16.112e-3).abs() < 1e-15);
+    assert!((s.forcing.flow.z0 - 0.93987e-3).abs() < 1e-8);
+    // no grains: the nominal d50
+    assert_eq!(c.flow_length(&[]), 7.1e-3);
 }
 
 #[test]
@@ -131,7 +161,7 @@ fn shielded_sphere_feels_less_drag_in_a_run() {
     // and the drag each feels (no gravity, no wall, no contact: the force
     // is the drag alone): 1/2 rho_f A (24 nu/d + 4 sqrt(nu |u|/d) + 0.4 |u|) u
     // with u = S u_f(z_c), u_f from the log law above z_zero = 0
-    let f = LogLawFlow::from_config(&c);
+    let f = LogLawFlow::from_config(&c, c.particles.size.d50);
     let z0 = 3.5 * D / 30.0;
     for (k, zc, sk) in [(0, z + hp, 1.0), (1, z, expect)] {
         let uf = f.u_tau / 0.41 * ((zc + z0) / z0).ln();

@@ -748,3 +748,31 @@ fn the_fluid_stationary_test_uses_the_log_law_at_each_frames_zero_plane() {
     run.z_bed.clear();
     assert!(!Stationary::Fluid.holds_at(&run, 0, 3, 1e9));
 }
+
+/// With the flow's lengths in units of a sieve median L = 1.1 d50
+/// (`flow_length` in the manifest), z1 = 2.2 d50 and z0 = 3.85/30 d50: at
+/// the bed surface u_f = u_tau/kappa ln(1 + z1/z0) = u_tau/kappa ln(18.14)
+/// as with L = d50 (z1/z0 does not depend on L), one d50 above it
+/// u_tau/kappa ln((3.2 + 0.12833)/0.12833) = ln 25.94 against ln 26.71 with
+/// L = d50.
+#[test]
+fn the_fluid_velocity_takes_the_manifests_flow_length() {
+    let mut run = trajectories_at(0.05, 1);
+    run.manifest.kappa = Some(0.41);
+    run.manifest.ks_d50 = Some(3.5);
+    run.manifest.z1_d50 = Some(2.0);
+    run.z_bed = vec![0.03];
+    let a = run.manifest.u_tau / 0.41;
+    let at = |run: &RunData, h: f64| run.fluid_velocity_at(0, 0.03 + h * D50) / a;
+    let nominal = [at(&run, 0.0), at(&run, 1.0)];
+    run.manifest.flow_length = Some(D50);
+    assert_eq!([at(&run, 0.0), at(&run, 1.0)], nominal);
+    run.manifest.flow_length = Some(1.1 * D50);
+    let sieve = [at(&run, 0.0), at(&run, 1.0)];
+    let z0 = 3.5 / 30.0;
+    assert!((nominal[0] - (1.0f64 + 2.0 / z0).ln()).abs() < 1e-12);
+    assert!((sieve[0] - nominal[0]).abs() < 1e-12);
+    assert!((nominal[1] - ((3.0 + z0) / z0).ln()).abs() < 1e-12);
+    assert!((sieve[1] - ((3.2 + 1.1 * z0) / (1.1 * z0)).ln()).abs() < 1e-12);
+    assert!((nominal[1].exp() - 26.71).abs() < 0.01 && (sieve[1].exp() - 25.94).abs() < 0.01);
+}

@@ -98,7 +98,7 @@ pub fn run(a: BenchArgs) -> Result<()> {
                     if fluid {
                         st.tracker
                             .update(5, cfg.domain.lx, &st.pos, &st.radius, |_| true);
-                        st.flow.z_zero = st.tracker.z_bed - 2.0 * cfg.particles.size.d50;
+                        st.flow.z_zero = st.tracker.z_bed - stp.forcing.flow.z1;
                         st.flow.drag_on = true;
                     }
                     stp.init_forces(&mut st);

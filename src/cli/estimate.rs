@@ -47,7 +47,7 @@ fn measure(bed: &str, integrator: &str, steps: usize) -> anyhow::Result<f64> {
     let mut stp = Stepper::from_config(&cfg, &st);
     st.tracker
         .update(5, cfg.domain.lx, &st.pos, &st.radius, |_| true);
-    st.flow.z_zero = st.tracker.z_bed - cfg.flow.z1_d50 * cfg.particles.size.d50;
+    st.flow.z_zero = st.tracker.z_bed - stp.forcing.flow.z1;
     st.flow.drag_on = true;
     stp.init_forces(&mut st);
     for _ in 0..10 {

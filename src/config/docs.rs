@@ -132,6 +132,10 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
         "zero-velocity plane depth below the bed surface, z1 / d50",
     ),
     (
+        "flow.length_scale",
+        "unit of ks_d50 and z1_d50: \"d50\" (the nominal d50, default) or \"sieve\" (the sieve median of the run's grains)",
+    ),
+    (
         "flow.drag",
         "drag force with c_d = 24/Re + 4/sqrt(Re) + 0.4",
     ),

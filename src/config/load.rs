@@ -97,6 +97,23 @@ impl Config {
         (self.particles.density - self.flow.density) * self.g() * self.particles.size.d50
     }
 
+    /// The log law's length unit L, m, for grains of radii `radius` (m):
+    /// z1 = `flow.z1_d50` L and z0 = `flow.ks_d50` L / 30. The nominal d50
+    /// for `flow.length_scale = "d50"`; for `"sieve"` the sieve
+    /// (volume-weighted) median diameter of the grains
+    /// ([`crate::laws::sizes::volume_d50`]), the nominal d50 if there are
+    /// none.
+    pub fn flow_length(&self, radius: &[f64]) -> f64 {
+        match self.flow.length_scale {
+            LengthScale::D50 => self.particles.size.d50,
+            LengthScale::Sieve if radius.is_empty() => self.particles.size.d50,
+            LengthScale::Sieve => {
+                let d: Vec<f64> = radius.iter().map(|r| 2.0 * r).collect();
+                crate::laws::sizes::volume_d50(&d)
+            }
+        }
+    }
+
     /// Magnitude of gravity, m/s^2.
     pub fn g(&self) -> f64 {
         let [a, b, c] = self.domain.gravity;

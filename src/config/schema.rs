@@ -187,6 +187,20 @@ pub enum TrackerCriterion {
     Speed,
 }
 
+/// The length unit L of the log law's lengths: z1 = `z1_d50` L and
+/// z0 = `ks_d50` L / 30 (SPEC section 3).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum LengthScale {
+    /// The nominal `particles.size.d50` (the default; the paper's "d50").
+    D50,
+    /// The sieve (volume-weighted) median of the run's grains, as a
+    /// hydraulic engineer who sieved the bed would take it (the manifest's
+    /// `d50_realised_volume`; 1.0945 nominal d50 for sizes drawn by number
+    /// with sigma_g = 1.2).
+    Sieve,
+}
+
 /// Which height of the highest bed particle of a tracker bin counts.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -221,6 +235,9 @@ pub struct Flow {
     pub ks_d50: f64,
     /// Depth of the zero-velocity plane below the bed surface, z1 / d50.
     pub z1_d50: f64,
+    /// Unit of `ks_d50` and `z1_d50`: `d50` (the nominal d50, default) or
+    /// `sieve` (the sieve median of the run's grains).
+    pub length_scale: LengthScale,
     /// Drag force (Drake-Calantoni coefficient).
     pub drag: bool,
     /// Buoyancy -rho_f V g (applies in every phase when the grains are submerged).
@@ -590,6 +607,7 @@ impl Default for Flow {
             kappa: 0.41,
             ks_d50: 3.5,
             z1_d50: 2.0,
+            length_scale: LengthScale::D50,
             drag: true,
             buoyancy: true,
             added_mass: true,

@@ -49,6 +49,8 @@ pub struct LogLawFlow {
     pub kappa: f64,
     /// Roughness length z0 = ks/30, m.
     pub z0: f64,
+    /// Depth z1 of the zero-velocity plane below the tracked bed surface, m.
+    pub z1: f64,
     /// Fluid density, kg/m^3.
     pub rho_f: f64,
     /// Kinematic viscosity, m^2/s.
@@ -62,8 +64,10 @@ pub struct LogLawFlow {
 }
 
 impl LogLawFlow {
-    /// From a config.
-    pub fn from_config(c: &Config) -> Self {
+    /// From a config, with the log law's length unit `length` (m,
+    /// [`Config::flow_length`]): z0 = `ks_d50` length / 30, z1 = `z1_d50`
+    /// length.
+    pub fn from_config(c: &Config, length: f64) -> Self {
         LogLawFlow {
             u_tau: if c.flow.profile == Profile::Still {
                 0.0
@@ -71,7 +75,8 @@ impl LogLawFlow {
                 c.u_tau()
             },
             kappa: c.flow.kappa,
-            z0: c.flow.ks_d50 * c.particles.size.d50 / 30.0,
+            z0: c.flow.ks_d50 * length / 30.0,
+            z1: c.flow.z1_d50 * length,
             rho_f: c.flow.density,
             nu: c.flow.viscosity,
             drag: c.flow.drag,

@@ -83,8 +83,10 @@ pub struct ParticleConstants {
 impl Forcing<LogLawFlow> {
     /// The terms a config asks for (SPEC section 3): gravity always;
     /// buoyancy and added mass when the grains are submerged
-    /// (`flow.enabled`) and the keys are on; drag when `flow.drag`.
-    pub fn from_config(cfg: &Config) -> Self {
+    /// (`flow.enabled`) and the keys are on; drag when `flow.drag`. The log
+    /// law's lengths are in units of `flow_length` (m,
+    /// [`Config::flow_length`]).
+    pub fn from_config(cfg: &Config, flow_length: f64) -> Self {
         let f = &cfg.flow;
         let mut terms = vec![Term::Gravity];
         if f.enabled && f.buoyancy {
@@ -116,7 +118,7 @@ impl Forcing<LogLawFlow> {
         }
         Forcing {
             terms,
-            flow: LogLawFlow::from_config(cfg),
+            flow: LogLawFlow::from_config(cfg, flow_length),
             g: DVec3::from_array(cfg.domain.gravity),
             rho_s: cfg.particles.density,
             class_rho: cfg.particles.class_densities(),

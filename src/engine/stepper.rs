@@ -151,7 +151,8 @@ impl Stepper<HertzMindlin, LogLawFlow> {
     /// The paper's models from a config.
     pub fn from_config(cfg: &Config, state: &State) -> Self {
         let contact = HertzMindlin::paper(cfg.particles.friction, cfg.contact.no_attraction);
-        Stepper::new(cfg, state, contact, Forcing::from_config(cfg))
+        let forcing = Forcing::from_config(cfg, cfg.flow_length(&state.radius));
+        Stepper::new(cfg, state, contact, forcing)
     }
 }
 

@@ -123,6 +123,7 @@ mod tests {
             u_tau: 0.1,
             kappa: 0.41,
             z0: 1e-3,
+            z1: 2e-3,
             rho_f: 1000.0,
             nu: 1e-6,
             drag: true,

@@ -108,13 +108,19 @@ pub struct Manifest {
     /// von Karman constant kappa of the log law (dimensionless).
     #[serde(default)]
     pub kappa: Option<f64>,
-    /// Roughness height ks / d50 (dimensionless; z0 = ks / 30).
+    /// Roughness height ks in units of [`Manifest::flow_length`]
+    /// (dimensionless; z0 = ks / 30).
     #[serde(default)]
     pub ks_d50: Option<f64>,
-    /// Depth of the zero-velocity plane below the bed surface, z1 / d50
-    /// (dimensionless).
+    /// Depth of the zero-velocity plane below the bed surface, z1, in units
+    /// of [`Manifest::flow_length`] (dimensionless).
     #[serde(default)]
     pub z1_d50: Option<f64>,
+    /// The log law's length unit L, m (`flow.length_scale`): the nominal d50
+    /// or the sieve median of the grains; ks = `ks_d50` L, z1 = `z1_d50` L.
+    /// Absent in runs before 2026-12-22, read as `d50_nominal`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub flow_length: Option<f64>,
     /// Added-mass coefficient c_m (dimensionless).
     #[serde(default)]
     pub added_mass_coefficient: Option<f64>,
@@ -573,6 +579,7 @@ impl RunData {
     /// The mean fluid velocity u_f (m/s) of the run's log law at height `z`
     /// (m) at frame `k`: `u_tau/kappa ln((z - z_zero + z0)/z0)` with
     /// `z0 = ks/30` and the zero plane `z_zero = z_bed(k) - z1` (the flow's,
+    /// both in units of the manifest's `flow_length`,
     /// SPEC section 3; `laws::fluid::log_law_velocity`), 0 at or below the
     /// zero plane. NaN when the run lacks what it needs
     /// ([`RunData::has_fluid_profile`]).
@@ -580,7 +587,7 @@ impl RunData {
         let m = &self.manifest;
         match (m.kappa, m.ks_d50, m.z1_d50, self.z_bed.get(k)) {
             (Some(kappa), Some(ks), Some(z1), Some(&zb)) => {
-                let d = m.d50_nominal;
+                let d = m.flow_length.unwrap_or(m.d50_nominal);
                 crate::laws::fluid::log_law_velocity(
                     z - (zb - z1 * d),
                     m.u_tau,

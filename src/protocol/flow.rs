@@ -56,9 +56,10 @@ pub(crate) fn series_row(
     }
 }
 
-/// Move the zero plane to `z_bed - z1` of the tracker (SPEC section 3).
-fn set_zero_plane(cfg: &Config, st: &mut State) {
-    st.flow.z_zero = st.tracker.z_bed - cfg.flow.z1_d50 * cfg.particles.size.d50;
+/// Move the zero plane to `z_bed - z1` of the tracker (SPEC section 3),
+/// with `z1` (m) the flow's ([`crate::engine::LogLawFlow::z1`]).
+fn set_zero_plane(st: &mut State, z1: f64) {
+    st.flow.z_zero = st.tracker.z_bed - z1;
 }
 
 /// Update the bed tracker from the grains that count as bed.
@@ -77,7 +78,7 @@ fn track_bed(cfg: &Config, st: &mut State, stepper: &mut Stepper, u_th: f64) {
         .update_at(bins, lx, pos, &st.radius, height, |i| {
             tracker_counts(crit, fl, u_th, z_zero, pos[i], vel[i], fixed[i])
         });
-    set_zero_plane(cfg, st);
+    set_zero_plane(st, stepper.forcing.flow.z1);
     stepper.times.add(Stage::Fluid, t0.elapsed());
 }
 
@@ -143,7 +144,7 @@ pub(crate) fn flow(
             cfg.flow.tracker_height,
             |_| true,
         );
-        set_zero_plane(cfg, st);
+        set_zero_plane(st, stepper.forcing.flow.z1);
         stepper.init_forces(st)
     };
     let (mut series, mut snaps) = open_outputs(ses, st, resumed)?;

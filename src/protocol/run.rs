@@ -178,6 +178,7 @@ pub fn run(
         kappa: Some(cfg.flow.kappa),
         ks_d50: Some(cfg.flow.ks_d50),
         z1_d50: Some(cfg.flow.z1_d50),
+        flow_length: Some(cfg.flow_length(&st.radius)),
         added_mass_coefficient: Some(cfg.flow.added_mass_coefficient),
         a_u: Some(cfg.flow.a_u),
         tau_c_star: Some(cfg.flow.tau_c_star),
