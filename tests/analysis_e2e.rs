@@ -527,6 +527,28 @@ set = { "flow.tau_star" = 0.15 }
         .contains("STALE"));
     let cfg = std::fs::read_to_string(sw.join("lo/config.toml")).unwrap();
     assert!(cfg.contains("a_u = 4.0"), "{cfg}");
+
+    // a collected copy of a run (its analysis, no snapshots) is kept with
+    // its analysis when the options are the same, and fails naming the
+    // missing snapshots when they are not
+    other.pop();
+    std::fs::remove_dir_all(sw.join("hi/snapshots")).unwrap();
+    let summary = std::fs::read(sw.join("hi/analysis/summary.json")).unwrap();
+    let (code, out, err) = bedload(&other, d);
+    assert_eq!(code, 0, "{err}\n{out}");
+    assert_eq!(outcomes(&sw), ["hi:kept", "lo:kept"], "{err}");
+    assert!(err.contains("a collected copy"), "{err}");
+    assert_eq!(
+        std::fs::read(sw.join("hi/analysis/summary.json")).unwrap(),
+        summary
+    );
+    let t3 = std::fs::read_to_string(sw.join("table3.md")).unwrap();
+    assert!(t3.contains("| hi |"), "{t3}");
+    let i = other.iter().position(|a| *a == "--entrain-dt").unwrap();
+    other[i + 1] = "0.03";
+    let (code, _, err) = bedload(&other, d);
+    assert_ne!(code, 0, "{err}");
+    assert!(err.contains("snapshots"), "{err}");
 }
 
 #[test]

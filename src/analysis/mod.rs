@@ -43,7 +43,9 @@ pub mod uncertainty;
 
 pub use crate::io::rundir::{is_run_finished, run_status, Manifest, RunData};
 pub use aggregate::{aggregate, aggregate_with, Aggregate, AggregateOptions, AggregateRow};
-pub use single::{analyze_data, analyze_data_to, analyze_run, AnalysisParams, HeightRef, Summary};
+pub use single::{
+    analyze_data, analyze_data_to, analyze_run, stored_summary, AnalysisParams, HeightRef, Summary,
+};
 
 #[cfg(test)]
 mod tests;

@@ -39,6 +39,32 @@ pub fn analyze_run(dir: &Path, params: &AnalysisParams) -> Result<Summary> {
     analyze_data(&run, params)
 }
 
+/// The summary an earlier [`analyze_run`] wrote into `dir/analysis/`, when
+/// `dir` no longer holds its snapshots (a collected copy of a run keeps
+/// only its analysis) and that summary was made with `params`: every
+/// choice of the analysis the same, and t_s and T the same where `params`
+/// gives them. `None` when `dir` has its snapshots (analyse it again), has
+/// no summary, or its summary was made with other choices.
+pub fn stored_summary(dir: &Path, params: &AnalysisParams) -> Option<Summary> {
+    if dir.join("snapshots").exists() {
+        return None;
+    }
+    let s = Summary::load_run(dir).ok()?;
+    let r = &s.params;
+    let same = params.t_start.is_none_or(|t| t == r.t_start)
+        && params.window.is_none_or(|w| w == r.window)
+        && (
+            params.a_u,
+            params.tau_c_star,
+            params.column_size_d50,
+            params.entrain_dt,
+        ) == (r.a_u, r.tau_c_star, r.column_size_d50, r.entrain_dt)
+        && (params.bins, params.frame_stride) == (r.bins, r.frame_stride)
+        && (params.height_ref, params.event_frame) == (r.height_ref, r.event_frame)
+        && (params.stationary, params.entrain_test) == (r.stationary, r.entrain_test);
+    same.then_some(s)
+}
+
 /// [`analyze_run`] on data already in memory (writes to `run.dir/analysis`).
 pub fn analyze_data(run: &RunData, params: &AnalysisParams) -> Result<Summary> {
     analyze_data_to(run, params, &run.dir.join("analysis"))

@@ -429,6 +429,17 @@ fn run_one(
         };
         obs.run_finished(idx, t, &r);
     }
+    if t.finished {
+        if let Some(s) = analysis::stored_summary(&t.dir, &opts.params) {
+            obs.run_note(
+                idx,
+                t,
+                "its snapshots are not here (a collected copy): its analysis, made with the same options, is kept",
+            );
+            obs.run_analysed(idx, t, &s, t0.elapsed().as_secs_f64());
+            return Ok(s);
+        }
+    }
     let s = analysis::analyze_run(&t.dir, &opts.params)
         .with_context(|| format!("analysis of {}", t.dir.display()))?;
     obs.run_analysed(idx, t, &s, t0.elapsed().as_secs_f64());
