@@ -85,3 +85,13 @@ def test_effects_scales_the_scatter_by_the_paper_value(tmp_path, capsys):
     # reference's level: (0.036 - 0.02) / (0.1 * 0.02) = 8.0
     row = [l for l in out.splitlines() if l.startswith("| reading |")][-2]
     assert "**+8.0**" in row, row
+
+
+def test_combination_closeness_by_hand():
+    # 10% above and 20% below the paper: rms sqrt((0.01 + 0.04) / 2) =
+    # 0.1581, mean -5%; a column on the paper's values is 0 and 0
+    closeness = load("combination").closeness
+    assert closeness([(1.1, 1.0), (0.8, 1.0)]) == pytest.approx((0.158114, -0.05), rel=1e-5)
+    assert closeness([(0.033, 0.033), (-1.95, -1.95)]) == (0.0, 0.0)
+    # a negative paper value (z~_e/s_eta): 1.1 times the paper's -2 is +10%
+    assert closeness([(-2.2, -2.0)]) == pytest.approx((0.1, 0.1))

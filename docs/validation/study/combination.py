@@ -4,12 +4,15 @@ STUDY_DIR/NAME, e.g. paper-full-sieve-threshold) beside the same runs at
 the default (paper-full-number/) and the paper's Table 3: q* with its
 block-bootstrap interval, eta, s_eta/d50, z~_e/s_eta at the trigger frame
 (the default reading) and at the last stationary frame (readings.csv),
-and eq. 15 fitted to the runs 1-7 collected (number_study.fit).
+eq. 15 fitted to the runs 1-7 collected (number_study.fit), eq. 18 at the
+paper's tau_c* (number_study.fit_eq18), and how far each study lies from
+the paper's Table 3 over those runs (closeness).
 
 usage: combination.py STUDY_DIR NAME > table.md
 """
 import csv
 import importlib.util
+import math
 import sys
 from pathlib import Path
 
@@ -35,6 +38,13 @@ def last_stationary(run):
     return None
 
 
+def closeness(pairs):
+    """(rms relative difference, mean relative difference) of [(ours,
+    paper)]: how far a study's column lies from the paper's."""
+    rel = [(a - b) / b for a, b in pairs]
+    return math.sqrt(sum(r * r for r in rel) / len(rel)), sum(rel) / len(rel)
+
+
 def main(study, name):
     s = Path(study)
     with open(s.parent / "report" / "table3.csv") as f:
@@ -42,6 +52,8 @@ def main(study, name):
     print("| run | tau* | q* | eta (mm) | s_eta/d50 | z~_e/s_eta, trigger frame | last stationary frame | events |")
     print("|---|---|---|---|---|---|---|---|")
     law, dflt, runs = [], [], []
+    cols = {k: ([], []) for k in ("q*", "s_eta/d50", "z~_e/s_eta", "z~_e/s_eta at the last stationary frame")}
+    eq18 = ([], [], [])
     for label in ORDER:
         run = s / name / label
         sc = summary(run)
@@ -68,6 +80,16 @@ def main(study, name):
         ]
         print("| " + " | ".join(cells) + " |")
         t = sc["run"]["tau_star"]
+        for k, key, pk in (("q*", "q_star", "q_star_paper"), ("s_eta/d50", "s_eta_d50", "s_eta_d50_paper"),
+                           ("z~_e/s_eta", "z_e_over_s_eta", "z_e_over_s_eta_paper")):
+            cols[k][0].append((iv[key]["estimate"], float(p[pk])))
+            cols[k][1].append((sn["intervals"][key]["estimate"], float(p[pk])))
+        ls = "z~_e/s_eta at the last stationary frame"
+        cols[ls][0].append((last_stationary(run), float(p["z_e_over_s_eta_paper"])))
+        cols[ls][1].append((last_stationary(num), float(p["z_e_over_s_eta_paper"])))
+        for i, v in enumerate((iv["s_eta_d50"]["estimate"], sn["intervals"]["s_eta_d50"]["estimate"],
+                               float(p["s_eta_d50_paper"]))):
+            eq18[i].append((t, v))
         law.append((t, q["estimate"]))
         dflt.append((t, sn["intervals"]["q_star"]["estimate"]))
         runs.append(label)
@@ -77,6 +99,16 @@ def main(study, name):
         print(f"Eq. 15 fitted to runs {', '.join(sorted(runs))} (least squares on q*^(2/3)): with the "
               f"combination a_q = {fc[0]:.2f}, tau_c* = {fc[1]:.4f}; at the default, the same runs, "
               f"a_q = {fd[0]:.2f}, tau_c* = {fd[1]:.4f}; paper 2.59 and 0.051.")
+        e = [NS.fit_eq18(x) for x in eq18]
+        print()
+        print(f"Eq. 18 at the paper's tau_c* = 0.051 on the same runs: a_eta = {e[0][0]:.3f}, "
+              f"b_eta = {e[0][1]:.3f} with the combination; {e[1][0]:.3f}, {e[1][1]:.3f} at the default; "
+              f"{e[2][0]:.3f}, {e[2][1]:.3f} from the paper's own Table 3 values.")
+        print()
+        print("Distance from the paper's Table 3 over these runs, rms (mean) of the relative difference: "
+              + "; ".join(f"{k} {closeness(c)[0]:.0%} ({closeness(c)[1]:+.0%}) with the combination, "
+                          f"{closeness(d)[0]:.0%} ({closeness(d)[1]:+.0%}) at the default"
+                          for k, (c, d) in cols.items()) + ".")
     else:
         print(f"Eq. 15 needs three of runs 1-7; collected: {', '.join(runs) or 'none'}.")
     print()
