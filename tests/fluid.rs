@@ -84,8 +84,8 @@ fn drag_on_a_resting_sphere_in_the_log_law() {
 /// grains' sieve (volume) median. Diameters 6, 6, 8 and 10 mm have volumes
 /// 216, 216, 512 and 1000 mm^3 (1944 in all); half, 972, is reached 28/1000
 /// of the way through the 10 mm grain, interpolated from 8 mm: L = 8.056 mm,
-/// so z1 = 2 L = 16.112 mm and z0 = 3.5 L / 30 = 0.9399 mm. The default
-/// takes the nominal d50 = 7.1 mm whatever the grains.
+/// so z1 = 2 L = 16.112 mm and z0 = 3.5 L / 30 = 0.9399 mm (the default);
+/// `"d50"` takes the nominal d50 = 7.1 mm whatever the grains.
 #[test]
 fn the_flow_lengths_follow_the_sieve_median_of_the_grains() {
     let d = [6e-3, 6e-3, 8e-3, 10e-3];
@@ -93,13 +93,13 @@ fn the_flow_lengths_follow_the_sieve_median_of_the_grains() {
         .map(|k| DVec3::new(0.02 * k as f64, 0.05, 0.01))
         .collect();
     let st = state(&pos, &[DVec3::ZERO; 4], &d);
-    let mut c = Config::preset("paper-3").unwrap();
+    let c = Config::load("paper-3", &["flow.length_scale=\"d50\"".into()]).unwrap();
     let s = Stepper::from_config(&c, &st);
     assert_eq!(
         (s.forcing.flow.z1, s.forcing.flow.z0),
         (2.0 * 7.1e-3, 3.5 * 7.1e-3 / 30.0)
     );
-    c = Config::load("paper-3", &["flow.length_scale=\"sieve\"".into()]).unwrap();
+    let c = Config::preset("paper-3").unwrap();
     let l = c.flow_length(&st.radius);
     assert!((l - 8.056e-3).abs() < 1e-15, "{l}");
     let s = Stepper::from_config(&c, &st);

@@ -133,7 +133,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "flow.length_scale",
-        "unit of ks_d50 and z1_d50: \"d50\" (the nominal d50, default) or \"sieve\" (the sieve median of the run's grains)",
+        "unit of ks_d50 and z1_d50: \"sieve\" (the sieve median of the run's grains, default) or \"d50\" (the nominal d50)",
     ),
     (
         "flow.drag",
@@ -158,7 +158,7 @@ pub const KEY_DOCS: &[(&str, &str)] = &[
     ),
     (
         "flow.tracker",
-        "bed tracker during flow: \"fluid\" (u_x < u_f, paper), \"speed\" (|u| < u_f) or \"threshold\" (u_x < u_th)",
+        "bed tracker during flow: \"threshold\" (u_x < u_th, default), \"fluid\" (u_x < u_f, the paper's tracker text) or \"speed\" (|u| < u_f)",
     ),
     (
         "flow.tracker_height",

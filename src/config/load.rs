@@ -114,6 +114,25 @@ impl Config {
         }
     }
 
+    /// Give the keys that `text`, the `config.toml` of a run directory,
+    /// lacks the values that run had: a key added to bedload after the run
+    /// was made whose default is not what the run did. `flow.length_scale`
+    /// (added 2026-12-22 with default `"d50"`, default `"sieve"` since):
+    /// every run before it took the log law's lengths in nominal d50. A
+    /// config a user writes takes today's defaults; this is only for the
+    /// stored config of a run being resumed or kept.
+    pub fn as_run_made_it(&mut self, text: &str) {
+        let has = |table: &str, key: &str| {
+            text.parse::<toml::Table>()
+                .ok()
+                .and_then(|t| t.get(table).and_then(|f| f.get(key)).map(|_| ()))
+                .is_some()
+        };
+        if !has("flow", "length_scale") {
+            self.flow.length_scale = LengthScale::D50;
+        }
+    }
+
     /// Magnitude of gravity, m/s^2.
     pub fn g(&self) -> f64 {
         let [a, b, c] = self.domain.gravity;

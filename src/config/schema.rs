@@ -178,9 +178,11 @@ pub enum Profile {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum TrackerCriterion {
-    /// The paper's: particles slower than the local fluid, u_x < u_f(z_c).
+    /// The paper's text for the tracker: particles slower than the local
+    /// fluid, u_x < u_f(z_c).
     Fluid,
-    /// The stricter one: u_x < u_th (eq. 17).
+    /// The paper's stationary test of section 6, u_x < u_th (eq. 17): the
+    /// default since 2026-12-22 (docs/validation.md, "The defaults").
     Threshold,
     /// Slower than the local fluid in speed: |u| < u_f(z_c) (a reading of
     /// the paper's "velocity less than the fluid velocity").
@@ -192,9 +194,10 @@ pub enum TrackerCriterion {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum LengthScale {
-    /// The nominal `particles.size.d50` (the default; the paper's "d50").
+    /// The nominal `particles.size.d50`.
     D50,
-    /// The sieve (volume-weighted) median of the run's grains, as a
+    /// The sieve (volume-weighted) median of the run's grains (the default
+    /// since 2026-12-22, docs/validation.md "The defaults"), as a
     /// hydraulic engineer who sieved the bed would take it (the manifest's
     /// `d50_realised_volume`; 1.0945 nominal d50 for sizes drawn by number
     /// with sigma_g = 1.2).
@@ -235,8 +238,8 @@ pub struct Flow {
     pub ks_d50: f64,
     /// Depth of the zero-velocity plane below the bed surface, z1 / d50.
     pub z1_d50: f64,
-    /// Unit of `ks_d50` and `z1_d50`: `d50` (the nominal d50, default) or
-    /// `sieve` (the sieve median of the run's grains).
+    /// Unit of `ks_d50` and `z1_d50`: `sieve` (the sieve median of the
+    /// run's grains, default) or `d50` (the nominal d50).
     pub length_scale: LengthScale,
     /// Drag force (Drake-Calantoni coefficient).
     pub drag: bool,
@@ -250,7 +253,8 @@ pub struct Flow {
     pub shielding: bool,
     /// Upstream search range for the shielding neighbour, in d50.
     pub shielding_range_d50: f64,
-    /// Bed-tracker criterion during flow: `fluid` (paper) or `threshold`.
+    /// Bed-tracker criterion during flow: `threshold` (u_x < u_th, default),
+    /// `fluid` (u_x < u_f, the paper's tracker text) or `speed`.
     pub tracker: TrackerCriterion,
     /// Height of a bin's highest bed particle that the tracker takes.
     pub tracker_height: TrackerHeight,
@@ -607,14 +611,14 @@ impl Default for Flow {
             kappa: 0.41,
             ks_d50: 3.5,
             z1_d50: 2.0,
-            length_scale: LengthScale::D50,
+            length_scale: LengthScale::Sieve,
             drag: true,
             buoyancy: true,
             added_mass: true,
             added_mass_coefficient: 0.5,
             shielding: true,
             shielding_range_d50: 3.0,
-            tracker: TrackerCriterion::Fluid,
+            tracker: TrackerCriterion::Threshold,
             tracker_height: TrackerHeight::Top,
             tracker_interval: 1e-3,
             tracker_bins: 5,

@@ -146,3 +146,27 @@ density = 2000.0
         .to_string();
     assert!(e.contains("sigma"), "{e}");
 }
+
+/// A run directory's config.toml written before `flow.length_scale`
+/// existed ran with the lengths in nominal d50: resumed or kept, it does so
+/// still, while a config that names the key, or a new one, takes what it
+/// says or today's default (the sieve median).
+#[test]
+fn a_stored_config_without_length_scale_keeps_the_nominal_d50() {
+    let cfg = Config::preset("paper-3").unwrap();
+    assert_eq!(cfg.flow.length_scale, LengthScale::Sieve);
+    let text = cfg.to_commented_toml();
+    assert!(text.contains("length_scale = \"sieve\""), "{text}");
+    let old: String = text
+        .lines()
+        .filter(|l| !l.starts_with("length_scale"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let mut c = Config::from_toml_str(&old, "old config.toml", &[]).unwrap();
+    assert_eq!(c.flow.length_scale, LengthScale::Sieve);
+    c.as_run_made_it(&old);
+    assert_eq!(c.flow.length_scale, LengthScale::D50);
+    let mut c = Config::from_toml_str(&text, "config.toml", &[]).unwrap();
+    c.as_run_made_it(&text);
+    assert_eq!(c.flow.length_scale, LengthScale::Sieve);
+}

@@ -302,7 +302,8 @@ pub fn resume(
         msg: format!("cannot read: {e}"),
     })?;
     // parsed as written (no path resolution), so that its text hashes as it did
-    let cfg = Config::from_toml_str(&text, &config_path.display().to_string(), &[])?;
+    let mut cfg = Config::from_toml_str(&text, &config_path.display().to_string(), &[])?;
+    cfg.as_run_made_it(&text);
     if manifest.status == Status::Finished {
         return summary_of_finished(&cfg, dir, &manifest);
     }

@@ -155,11 +155,14 @@ fn fmt_f(x: f64) -> String {
 /// up to `settle.order` where both runs start from a given bed or scene
 /// (the order renumbers only a bed a run fills and settles itself, so
 /// there it cannot change a bit; a run made before the default order
-/// changed is then kept, not redone)?
+/// changed is then kept, not redone)? The stored config's missing keys take
+/// the values its run had ([`Config::as_run_made_it`]).
 pub fn same_config(dir: &Path, cfg: &Config) -> bool {
-    let Ok(mut old) = Config::load(&dir.join("config.toml").display().to_string(), &[]) else {
+    let path = dir.join("config.toml");
+    let Ok(mut old) = Config::load(&path.display().to_string(), &[]) else {
         return false;
     };
+    old.as_run_made_it(&std::fs::read_to_string(&path).unwrap_or_default());
     let mut new = cfg.clone();
     let given = |c: &Config| !c.particles.bed.is_empty() || !c.particles.initial.is_empty();
     if given(&old) && given(&new) {
