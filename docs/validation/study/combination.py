@@ -1,7 +1,9 @@
 #!/usr/bin/env python3
 """Table 2 with a combination of readings (a sweep collected into
 STUDY_DIR/NAME, e.g. paper-full-sieve-threshold) beside the same runs at
-the default (paper-full-number/) and the paper's Table 3: q* with its
+the former defaults (paper-full-number/: the tracker on u_x < u_f and the
+flow's lengths in nominal d50, the defaults until 2026-12-22) and the
+paper's Table 3: q* with its
 block-bootstrap interval, eta, s_eta/d50, z~_e/s_eta at the trigger frame
 (the default reading) and at the last stationary frame (readings.csv),
 eq. 15 fitted to the runs 1-7 collected (number_study.fit), eq. 18 at the
@@ -16,7 +18,8 @@ import math
 import sys
 from pathlib import Path
 
-ORDER = ["1", "2", "3", "4", "5", "6", "7"]
+ORDER = ["1", "2", "3", "4", "5", "6", "7", "3a", "3b"]
+TABLE2 = ORDER[:7]  # the runs of eqs. 15 and 18
 
 
 def _number_study():
@@ -38,6 +41,12 @@ def last_stationary(run):
     return None
 
 
+def paper_cell(p, key, fmt):
+    """The paper's value of a Table 3 column, or "-" where it gives none
+    (runs 3a and 3b)."""
+    return format(float(p[key]), fmt) if p.get(key) else "-"
+
+
 def closeness(pairs):
     """(rms relative difference, mean relative difference) of [(ours,
     paper)]: how far a study's column lies from the paper's."""
@@ -47,8 +56,7 @@ def closeness(pairs):
 
 def main(study, name):
     s = Path(study)
-    with open(s.parent / "report" / "table3.csv") as f:
-        paper = {r["run"]: r for r in csv.DictReader(f)}
+    paper = NS.paper_table3(s)
     print("| run | tau* | q* | eta (mm) | s_eta/d50 | z~_e/s_eta, trigger frame | last stationary frame | events |")
     print("|---|---|---|---|---|---|---|---|")
     law, dflt, runs = [], [], []
@@ -68,18 +76,20 @@ def main(study, name):
             label,
             f"{sc['run']['tau_star']:.4f}",
             f"**{q['estimate']:.4f}** [{q['lo']:.4f}, {q['hi']:.4f}] / "
-            f"{sn['intervals']['q_star']['estimate']:.4f} / {float(p['q_star_paper']):.4f}",
+            f"{sn['intervals']['q_star']['estimate']:.4f} / {paper_cell(p, 'q_star_paper', '.4f')}",
             f"**{iv['eta_mm']['estimate']:.2f}** / {sn['intervals']['eta_mm']['estimate']:.2f} / "
-            f"{float(p['eta_mm_paper']):.2f}",
+            f"{paper_cell(p, 'eta_mm_paper', '.2f')}",
             f"**{iv['s_eta_d50']['estimate']:.3f}** / {sn['intervals']['s_eta_d50']['estimate']:.3f} / "
-            f"{float(p['s_eta_d50_paper']):.3f}",
+            f"{paper_cell(p, 's_eta_d50_paper', '.3f')}",
             f"**{iv['z_e_over_s_eta']['estimate']:.2f}** / {sn['intervals']['z_e_over_s_eta']['estimate']:.2f} / "
-            f"{float(p['z_e_over_s_eta_paper']):.2f}",
+            f"{paper_cell(p, 'z_e_over_s_eta_paper', '.2f')}",
             f"**{last_stationary(run):.2f}** / {last_stationary(num):.2f}",
             str(sc["entrainment"]["events"]),
         ]
         print("| " + " | ".join(cells) + " |")
         t = sc["run"]["tau_star"]
+        if label not in TABLE2:
+            continue
         for k, key, pk in (("q*", "q_star", "q_star_paper"), ("s_eta/d50", "s_eta_d50", "s_eta_d50_paper"),
                            ("z~_e/s_eta", "z_e_over_s_eta", "z_e_over_s_eta_paper")):
             cols[k][0].append((iv[key]["estimate"], float(p[pk])))
@@ -97,22 +107,22 @@ def main(study, name):
     fc, fd = NS.fit(law), NS.fit(dflt)
     if fc:
         print(f"Eq. 15 fitted to runs {', '.join(sorted(runs))} (least squares on q*^(2/3)): with the "
-              f"combination a_q = {fc[0]:.2f}, tau_c* = {fc[1]:.4f}; at the default, the same runs, "
+              f"combination a_q = {fc[0]:.2f}, tau_c* = {fc[1]:.4f}; with the former defaults, the same runs, "
               f"a_q = {fd[0]:.2f}, tau_c* = {fd[1]:.4f}; paper 2.59 and 0.051.")
         e = [NS.fit_eq18(x) for x in eq18]
         print()
         print(f"Eq. 18 at the paper's tau_c* = 0.051 on the same runs: a_eta = {e[0][0]:.3f}, "
-              f"b_eta = {e[0][1]:.3f} with the combination; {e[1][0]:.3f}, {e[1][1]:.3f} at the default; "
+              f"b_eta = {e[0][1]:.3f} with the combination; {e[1][0]:.3f}, {e[1][1]:.3f} with the former defaults; "
               f"{e[2][0]:.3f}, {e[2][1]:.3f} from the paper's own Table 3 values.")
         print()
         print("Distance from the paper's Table 3 over these runs, rms (mean) of the relative difference: "
               + "; ".join(f"{k} {closeness(c)[0]:.0%} ({closeness(c)[1]:+.0%}) with the combination, "
-                          f"{closeness(d)[0]:.0%} ({closeness(d)[1]:+.0%}) at the default"
+                          f"{closeness(d)[0]:.0%} ({closeness(d)[1]:+.0%}) with the former defaults"
                           for k, (c, d) in cols.items()) + ".")
     else:
         print(f"Eq. 15 needs three of runs 1-7; collected: {', '.join(runs) or 'none'}.")
     print()
-    print(f"(Each cell: **{name}** / the same run at the default (paper-full-number/) / the paper's "
+    print(f"(Each cell: **{name}** / the same run with the former defaults (paper-full-number/) / the paper's "
           "Table 3; the last stationary frame has no paper column, the paper's -1.95 etc. being "
           f"its only reading. Written by `python3 docs/validation/study/combination.py "
           f"docs/validation/study {name}`.)")

@@ -4,13 +4,16 @@
 #   sh docs/validation/study/make.sh
 # 1. the generated report (Tables 3 and 4 with intervals, the figures, the
 #    analysis readings tables, a verdict per claim) of the study at the
-#    default grain sizes (by number), paper-full-number/
-#    (docs/validation/make.sh), and the same report of the study with grain
+#    defaults, paper-full-sieve-threshold/ (docs/validation/make.sh), and the
+#    same report of the study at the former defaults (tracker on u_x < u_f,
+#    lengths in nominal d50), paper-full-number/, into
+#    docs/validation/report-number/report.md, and of the study with grain
 #    sizes by volume, paper-full/ (the default until 2026-12-20), into
 #    docs/validation/report-volume/report.md;
 # 2. the two realisations of runs 1, 3 and 7 (replicas.py);
 # 3. every run's 5-s windows against its bootstrap (windows.py), Table 2's
-#    runs by volume, the readings, and Table 2's runs at the default;
+#    runs by volume, the readings, Table 2's runs at the former defaults
+#    and at the defaults;
 # 4. the physics readings and additions on run 3 (paper-3-readings/), in
 #    units of the bootstrap error and of the run-to-run scatter
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
@@ -21,24 +24,27 @@
 #    paper-3-readings/ against the run number-weighting (effects.py);
 # 7. the study at the default grain sizes (by number, paper-full-number/)
 #    beside the same runs by volume and the paper (number_study.py);
-# 8. Table 2 with the two untuned readings that reproduced run 3
-#    (paper-full-sieve-threshold/) beside the default and the paper
-#    (combination.py).
+# 8. the study at the defaults, Table 2 with the two untuned readings that
+#    reproduced run 3 (paper-full-sieve-threshold/), beside the former
+#    defaults and the paper (combination.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
 S=docs/validation/study
 DOC=docs/validation.md
 [ -f "$DOC" ] || { echo "study/make.sh: run it from the repository root" >&2; exit 2; }
-sh docs/validation/make.sh "$S/paper-full-number"
+sh docs/validation/make.sh "$S/paper-full-sieve-threshold"
 B=${BEDLOAD:-target/release/bedload}
-VOL=docs/validation/report-volume
-rm -rf "$VOL"
-"$B" report "$S/paper-full" --out "$VOL" > /dev/null
-rm -f "$VOL"/*.svg
+for pair in report-number=paper-full-number report-volume=paper-full; do
+    OUT=docs/validation/${pair%%=*}
+    rm -rf "$OUT"
+    "$B" report "$S/${pair#*=}" --out "$OUT" > /dev/null
+    rm -f "$OUT"/*.svg
+done
 python3 "$S/replicas.py" "$S/replica-5998111.json" "$S/paper-full" | python3 "$S/insert.py" replicas "$DOC"
 { python3 "$S/windows.py" "$S/paper-full"; echo; echo "The readings of run 3 (paper-3-readings/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings"
-    echo; echo "The study at the default grain sizes (paper-full-number/):"; echo; python3 "$S/windows.py" "$S/paper-full-number"; } | python3 "$S/insert.py" windows "$DOC"
+    echo; echo "The study at the default grain sizes with the former tracker and lengths (paper-full-number/):"; echo; python3 "$S/windows.py" "$S/paper-full-number"
+    echo; echo "The study at the defaults (paper-full-sieve-threshold/):"; echo; python3 "$S/windows.py" "$S/paper-full-sieve-threshold"; } | python3 "$S/insert.py" windows "$DOC"
 # the readings in the order of the sweep file; two are replicas of run 3,
 # other realisations of the same physics: seed-2 (another bed) and
 # frames-10ms (frames every 10 ms, which changes the bits: docs/analysis.md)
@@ -54,7 +60,7 @@ for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings.to
 done
 # shellcheck disable=SC2086
 python3 "$S/effects.py" "$S/paper-full/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
-    --paper docs/validation/report/table3.csv \
+    --paper docs/validation/report-number/table3.csv \
     | python3 "$S/insert.py" readings "$DOC"
 # the readings around the default (grain sizes by number since
 # 2026-12-20): the number-* runs against the run number-weighting
@@ -68,7 +74,7 @@ done
 # and seed-2 and frames-10ms against run 3
 python3 "$S/effects.py" "$S/paper-3-readings/number-weighting" "$@" --pairs "$S/replica-5998111.json=$S/paper-full" \
     --pair "$S/paper-3-readings/seed-2=$S/paper-full/3" --pair "$S/paper-3-readings/frames-10ms=$S/paper-full/3" \
-    --paper docs/validation/report/table3.csv --paper-run 3 \
+    --paper docs/validation/report-number/table3.csv --paper-run 3 \
     | python3 "$S/insert.py" readings-number "$DOC"
 python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
 python3 "$S/number_study.py" "$S" | python3 "$S/insert.py" number-study "$DOC"

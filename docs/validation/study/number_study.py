@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """The study of Table 2 at the default grain sizes (drawn by number, since
-2026-12-20) beside the same runs with grain sizes by volume and the paper,
+2026-12-20), with the tracker on u_x < u_f and the flow's lengths in
+nominal d50 (the defaults until 2026-12-22), beside the same runs with grain sizes by volume and the paper,
 from the collected runs.
 
 For each run of paper-full-number/ that has been collected (run 3 is
@@ -26,8 +27,19 @@ import sys
 from pathlib import Path
 
 ORDER = ["1", "2", "3", "4", "5", "6", "7", "3a", "3b"]
+# the paper's Table 3, as the columns *_paper of the table3.csv that
+# `bedload report` wrote for a study with every run of Table 2 (make.sh step
+# 1, the study at the former defaults), relative to docs/validation
+PAPER_TABLE3 = "report-number/table3.csv"
+
+
+def paper_table3(study):
+    """{run label: row} of the paper's Table 3 (PAPER_TABLE3) for the
+    study folder `study` (docs/validation/study)."""
+    with open(Path(study).parent / PAPER_TABLE3, newline="") as f:
+        return {r["run"]: r for r in csv.DictReader(f)}
 # the keys of summary.json's intervals, how to print them, the paper's
-# column of docs/validation/report/table3.csv
+# column of PAPER_TABLE3
 QUANT = [
     ("q_star", "{:.4f}", "q_star_paper"),
     ("eta_mm", "{:.2f}", "eta_mm_paper"),
@@ -69,8 +81,7 @@ def fit_eq18(points, tau_c=0.051):
 
 def main(study):
     s = Path(study)
-    with open(s.parent / "report" / "table3.csv") as f:
-        paper = {r["run"]: r for r in csv.DictReader(f)}
+    paper = paper_table3(s)
     rows, law, in_law = [], {"number": [], "volume": []}, []
     rough = {"number": [], "volume": [], "paper": []}
     for label in ORDER:
@@ -125,7 +136,7 @@ def main(study):
         )
     print()
     print(
-        "(Each cell: **grain sizes by number**, the default, with its block-bootstrap "
+        "(Each cell: **grain sizes by number** (the former defaults otherwise) with its block-bootstrap "
         "interval / the same run with grain sizes by volume (paper-full/) / the paper's "
         "Table 3. Run 3 by number is paper-3-readings/number-weighting. Written by "
         "`python3 docs/validation/study/number_study.py docs/validation/study`.)"
