@@ -65,8 +65,9 @@ pub enum Stationary {
     /// Speed below the threshold, |u| < u_th.
     Speed,
     /// Streamwise velocity below the mean fluid velocity at the grain's
-    /// centre, u_x < u_f(z) (the bed tracker's test, `flow.tracker =
-    /// "fluid"`; the log law of the run with the zero plane of each frame).
+    /// centre, u_x < u_f(z) (the paper's words for the bed tracker,
+    /// `flow.tracker = "fluid"`; the log law of the run with the zero plane
+    /// of each frame).
     Fluid,
 }
 

@@ -57,7 +57,8 @@ pub enum StationaryArg {
     /// |u| < u_th
     Speed,
     /// u_x < u_f, the log-law fluid velocity at the grain's centre with the
-    /// frame's zero plane (the bed tracker's test; needs series.csv)
+    /// frame's zero plane (the paper's words for the bed tracker,
+    /// `flow.tracker = "fluid"`; needs series.csv)
     Fluid,
 }
 
