@@ -122,13 +122,9 @@ impl Config {
     /// config a user writes takes today's defaults; this is only for the
     /// stored config of a run being resumed or kept.
     pub fn as_run_made_it(&mut self, text: &str) {
-        let has = |table: &str, key: &str| {
-            text.parse::<toml::Table>()
-                .ok()
-                .and_then(|t| t.get(table).and_then(|f| f.get(key)).map(|_| ()))
-                .is_some()
-        };
-        if !has("flow", "length_scale") {
+        let stored = text.parse::<toml::Table>().ok();
+        let flow = stored.as_ref().and_then(|t| t.get("flow"));
+        if flow.and_then(|f| f.get("length_scale")).is_none() {
             self.flow.length_scale = LengthScale::D50;
         }
     }
