@@ -26,7 +26,9 @@
 #    beside the same runs by volume and the paper (number_study.py);
 # 8. the study at the defaults, Table 2 with the two untuned readings that
 #    reproduced run 3 (paper-full-sieve-threshold/), beside the former
-#    defaults and the paper (combination.py).
+#    defaults and the paper (combination.py);
+# 9. the readings around the defaults (paper-3-readings-defaults/) against
+#    run 3 at the defaults (effects.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
@@ -79,4 +81,24 @@ python3 "$S/effects.py" "$S/paper-3-readings/number-weighting" "$@" --pairs "$S/
 python3 "$S/bed_heights.py" "$S" | python3 "$S/insert.py" bed-heights "$DOC"
 python3 "$S/number_study.py" "$S" | python3 "$S/insert.py" number-study "$DOC"
 python3 "$S/combination.py" "$S" paper-full-sieve-threshold | python3 "$S/insert.py" sieve-threshold "$DOC"
+# the readings around the defaults (since 2026-12-22): the runs of
+# examples/sweeps/paper-3-readings-defaults.toml against run 3 of the study
+# at the defaults; two of them are other realisations of run 3 (replica:
+# the defaults themselves; seed-2: another bed), which join the five pairs
+# above in the run-to-run scatter
+set --
+REP=
+for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings-defaults.toml); do
+    d="$S/paper-3-readings-defaults/$l"
+    [ -f "$d/analysis/summary.json" ] || continue
+    case $l in
+    replica | seed-2) REP="$REP --replica $l=$d" ;;
+    *) set -- "$@" "$d" ;;
+    esac
+done
+# shellcheck disable=SC2086
+python3 "$S/effects.py" "$S/paper-full-sieve-threshold/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
+    --pair "$S/paper-3-readings/seed-2=$S/paper-full/3" --pair "$S/paper-3-readings/frames-10ms=$S/paper-full/3" \
+    --paper docs/validation/report-number/table3.csv \
+    | python3 "$S/insert.py" readings-defaults "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"
