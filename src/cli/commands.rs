@@ -561,6 +561,13 @@ impl SweepObserver for SweepPrinter {
 /// The plan, one stderr line per run.
 pub(crate) fn print_plan(tasks: &[Task]) {
     let n = tasks.len();
+    // the labels in one column, however long the longest
+    let w = tasks
+        .iter()
+        .map(|t| t.label.len())
+        .max()
+        .unwrap_or(0)
+        .max(4);
     for (i, t) in tasks.iter().enumerate() {
         let what = match t.state {
             PlanState::Kept => "finished, kept",
@@ -572,7 +579,7 @@ pub(crate) fn print_plan(tasks: &[Task]) {
             PlanState::New => "to run",
         };
         eprintln!(
-            "  [{}/{n}] run {:<4} N = {:<6} tau* = {:.4}  t_s = {} s, T = {} s; {}; {what}",
+            "  [{}/{n}] run {:<w$} N = {:<6} tau* = {:.4}  t_s = {} s, T = {} s; {}; {what}",
             i + 1,
             t.label,
             t.cfg.particles.n,
