@@ -13,7 +13,7 @@
 # 2. the two realisations of runs 1, 3 and 7 (replicas.py);
 # 3. every run's 5-s windows against its bootstrap (windows.py), Table 2's
 #    runs by volume, the readings, Table 2's runs at the former defaults
-#    and at the defaults;
+#    and at the defaults, the readings around the defaults;
 # 4. the physics readings and additions on run 3 (paper-3-readings/), in
 #    units of the bootstrap error and of the run-to-run scatter
 #    (effects.py; the replicas: the seed-2 run, a second bed, and
@@ -46,7 +46,10 @@ done
 python3 "$S/replicas.py" "$S/replica-5998111.json" "$S/paper-full" | python3 "$S/insert.py" replicas "$DOC"
 { python3 "$S/windows.py" "$S/paper-full"; echo; echo "The readings of run 3 (paper-3-readings/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings"
     echo; echo "The study at the default grain sizes with the former tracker and lengths (paper-full-number/):"; echo; python3 "$S/windows.py" "$S/paper-full-number"
-    echo; echo "The study at the defaults (paper-full-sieve-threshold/):"; echo; python3 "$S/windows.py" "$S/paper-full-sieve-threshold"; } | python3 "$S/insert.py" windows "$DOC"
+    echo; echo "The study at the defaults (paper-full-sieve-threshold/):"; echo; python3 "$S/windows.py" "$S/paper-full-sieve-threshold"
+    if [ -d "$S/paper-3-readings-defaults" ]; then
+        echo; echo "The readings around the defaults (paper-3-readings-defaults/):"; echo; python3 "$S/windows.py" "$S/paper-3-readings-defaults"
+    fi; } | python3 "$S/insert.py" windows "$DOC"
 # the readings in the order of the sweep file; two are replicas of run 3,
 # other realisations of the same physics: seed-2 (another bed) and
 # frames-10ms (frames every 10 ms, which changes the bits: docs/analysis.md)
