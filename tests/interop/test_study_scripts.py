@@ -95,3 +95,26 @@ def test_combination_closeness_by_hand():
     assert closeness([(0.033, 0.033), (-1.95, -1.95)]) == (0.0, 0.0)
     # a negative paper value (z~_e/s_eta): 1.1 times the paper's -2 is +10%
     assert closeness([(-2.2, -2.0)]) == pytest.approx((0.1, 0.1))
+
+
+def test_tradeoff_line_recovers_a_known_curve():
+    # peaks exactly on z = a + b ln q*: the fit returns a and b, rms 0
+    line = load("tradeoff").line
+    import math
+
+    qs = [0.007, 0.018, 0.026, 0.037, 0.052, 0.094, 0.185]
+    pts = [{"q": q, "trig": 1.16 + 0.773 * math.log(q)} for q in qs]
+    a, b, rms, n = line(pts, "trig")
+    assert (a, b) == pytest.approx((1.16, 0.773), rel=1e-12)
+    assert rms == pytest.approx(0.0, abs=1e-12) and n == 7
+    # residuals of +-0.1 alternating about the line, at x symmetric about
+    # their mean: the line is unchanged and the rms residual is
+    # 0.1 sqrt(n / (n - 2)) (n - 2 degrees of freedom)
+    xs = [-4.0, -3.0, -2.0, -1.0]
+    pts = [{"q": math.exp(x), "trig": 0.5 - 0.4 * x + e} for x, e in zip(xs, [0.1, -0.1, -0.1, 0.1])]
+    a, b, rms, n = line(pts, "trig")
+    assert (a, b) == pytest.approx((0.5, -0.4), abs=1e-12)
+    assert rms == pytest.approx(0.1 * math.sqrt(4 / 2), rel=1e-12)
+    # a run without the reading (None) is left out; fewer than three: no line
+    pts = [{"q": 0.01, "last": None}, {"q": 0.02, "last": -1.0}, {"q": 0.03, "last": -1.2}]
+    assert line(pts, "last") is None

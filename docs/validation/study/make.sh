@@ -28,7 +28,10 @@
 #    reproduced run 3 (paper-full-sieve-threshold/), beside the former
 #    defaults and the paper (combination.py);
 # 9. the readings around the defaults (paper-3-readings-defaults/) against
-#    run 3 at the defaults (effects.py).
+#    run 3 at the defaults (effects.py);
+# 10. the peak entrainment height against q* over every run on the
+#    number-weighted bed, beside the paper's, with its figure
+#    docs/validation/tradeoff.svg (tradeoff.py).
 # Each table goes between its `<!-- BEGIN study:NAME` and `<!-- END
 # study:NAME -->` lines. Needs target/release/bedload or $BEDLOAD.
 set -eu
@@ -104,4 +107,6 @@ python3 "$S/effects.py" "$S/paper-full-sieve-threshold/3" "$@" $REP --pairs "$S/
     --pair "$S/paper-3-readings/seed-2=$S/paper-full/3" --pair "$S/paper-3-readings/frames-10ms=$S/paper-full/3" \
     --paper docs/validation/report-number/table3.csv \
     | python3 "$S/insert.py" readings-defaults "$DOC"
+python3 "$S/tradeoff.py" "$S" docs/validation/report-number/table3.csv docs/validation/tradeoff.svg \
+    | python3 "$S/insert.py" tradeoff "$DOC"
 echo "docs/validation.md: the generated report and the study's tables (replicas, windows, readings) rewritten"
