@@ -89,21 +89,16 @@ python3 "$S/number_study.py" "$S" | python3 "$S/insert.py" number-study "$DOC"
 python3 "$S/combination.py" "$S" paper-full-sieve-threshold | python3 "$S/insert.py" sieve-threshold "$DOC"
 # the readings around the defaults (since 2026-12-22): the runs of
 # examples/sweeps/paper-3-readings-defaults.toml against run 3 of the study
-# at the defaults; two of them are other realisations of run 3 (replica:
-# the defaults themselves; seed-2: another bed), which join the five pairs
-# above in the run-to-run scatter
+# at the defaults, in units of the same sigma_d (the five pairs above) as
+# every other table of the page; two of them are other realisations of
+# run 3 (replica: the defaults themselves; seed-2: another bed), rows here
+# that test that sigma_d rather than pairs that change it
 set --
-REP=
 for l in $(sed -n 's/^label = "\(.*\)"/\1/p' examples/sweeps/paper-3-readings-defaults.toml); do
     d="$S/paper-3-readings-defaults/$l"
-    [ -f "$d/analysis/summary.json" ] || continue
-    case $l in
-    replica | seed-2) REP="$REP --replica $l=$d" ;;
-    *) set -- "$@" "$d" ;;
-    esac
+    [ -f "$d/analysis/summary.json" ] && set -- "$@" "$d"
 done
-# shellcheck disable=SC2086
-python3 "$S/effects.py" "$S/paper-full-sieve-threshold/3" "$@" $REP --pairs "$S/replica-5998111.json=$S/paper-full" \
+python3 "$S/effects.py" "$S/paper-full-sieve-threshold/3" "$@" --pairs "$S/replica-5998111.json=$S/paper-full" \
     --pair "$S/paper-3-readings/seed-2=$S/paper-full/3" --pair "$S/paper-3-readings/frames-10ms=$S/paper-full/3" \
     --paper docs/validation/report-number/table3.csv \
     | python3 "$S/insert.py" readings-defaults "$DOC"
