@@ -150,7 +150,7 @@ def marker(group, x, y, color):
     return f'<circle cx="{x:.1f}" cy="{y:.1f}" r="4" fill="{fill}" stroke="{color}" stroke-width="1.5"/>'
 
 
-def panel(out, x0, title, key, pts):
+def panel(out, x0, title, key, pts, fit):
     colors = {g: c for g, _, c in GROUPS}
     out.append(f'<rect x="{x0}" y="{TOP}" width="{PANEL_W}" height="{PANEL_H}" fill="none" stroke="#333"/>')
     out.append(f'<text x="{x0 + PANEL_W / 2}" y="{TOP - 12}" text-anchor="middle" font-size="14">{title}</text>')
@@ -169,7 +169,6 @@ def panel(out, x0, title, key, pts):
     out.append(f'<text x="{x0 + PANEL_W / 2}" y="{TOP + PANEL_H + 36}" text-anchor="middle" font-size="12">q* (log scale)</text>')
     out.append(f'<text x="{x0 - 48}" y="{TOP + PANEL_H / 2}" text-anchor="middle" font-size="12" '
                f'transform="rotate(-90 {x0 - 48} {TOP + PANEL_H / 2})">z~_e / s_eta (negative: above the mean bed)</text>')
-    fit = line([p for p in pts if p["group"] in ("defaults", "former")], key)
     if fit is not None:
         a, b = fit[0], fit[1]
         seg = []
@@ -190,12 +189,12 @@ def panel(out, x0, title, key, pts):
             out.append(f'<text x="{x + 6:.1f}" y="{yy - 5:.1f}" font-size="9" fill="{colors[p["group"]]}">{p["label"]}</text>')
 
 
-def figure(pts, path):
+def figure(pts, fits, path):
     out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" '
            f'font-family="DejaVu Sans, Arial, sans-serif">',
            f'<rect width="{W}" height="{H}" fill="white"/>']
-    panel(out, LEFT, "at the trigger frame of eq. 19 (the default)", "trig", pts)
-    panel(out, LEFT + PANEL_W + GAP, "at the last stationary frame", "last", pts)
+    panel(out, LEFT, "at the trigger frame of eq. 19 (the default)", "trig", pts, fits["trig"])
+    panel(out, LEFT + PANEL_W + GAP, "at the last stationary frame", "last", pts, fits["last"])
     ly = TOP + PANEL_H + 52
     x = LEFT
     colors = {g: c for g, _, c in GROUPS}
@@ -214,9 +213,13 @@ def main(argv):
         sys.exit(__doc__)
     study, table3, svg = Path(argv[1]), argv[2], argv[3]
     pts = collect(study, table3)
-    figure(pts, svg)
+    # the readings of run 3 about one curve: a straight line of the peak
+    # against ln q*, fitted to them for each reading of the event's frame
+    r3 = [p for p in pts if p["group"] in ("defaults", "former")]
+    fits = {key: line(r3, key) for key in ("trig", "last")}
+    figure(pts, fits, svg)
     names = {g: n for g, n, _ in GROUPS}
-    fit = line([p for p in pts if p["group"] in ("defaults", "former")], "trig")
+    fit = fits["trig"]
     print("| group | run | q* | z~_e/s_eta, trigger frame | off the line | last stationary frame | events |")
     print("|---|---|---|---|---|---|---|")
     for p in sorted(pts, key=lambda p: (list(names).index(p["group"]), p["q"])):
@@ -226,12 +229,9 @@ def main(argv):
         if fit is not None and p["group"] in ("defaults", "former"):
             off = f"{p['trig'] - (fit[0] + fit[1] * math.log(p['q'])):+.2f}"
         print(f"| {names[p['group']]} | {p['label']} | {p['q']:.4f} | {p['trig']:.2f} | {off} | {last} | {ev} |")
-    # the readings of run 3 about one curve: a straight line of the peak
-    # against ln q*, fitted to them for each reading of the event's frame
-    r3 = [p for p in pts if p["group"] in ("defaults", "former")]
     paper3 = next((p for p in pts if p["group"] == "paper" and p["label"] == "3"), None)
     for key, name in (("trig", "the trigger frame"), ("last", "the last stationary frame")):
-        fit = line(r3, key)
+        fit = fits[key]
         if fit is None:
             continue
         a, b, rms, n = fit
