@@ -7,11 +7,13 @@
 //! spring the way the integrator asks ([`SpringMode`]) and evaluate the
 //! contact law.
 //!
-//! **Determinism.** Pair forces are computed in parallel into a per-pair
-//! buffer; each particle then sums, in this order, its body force, its
-//! pairs as i, its pairs as j (both in the canonical (i, j) order of the
-//! list), its wall contact and its drag. No floating-point reduction depends
-//! on how rayon splits the work.
+//! **Determinism.** Pair forces are computed in parallel into an output
+//! buffer, each touching pair's in a slot of its own and every pair apart
+//! pointing at one slot of zeros (`Stepper::slot`); each particle then
+//! sums, in this order, its body force, its pairs as i, its pairs as j
+//! (both in the canonical (i, j) order of the list, a pair apart adding
+//! zeros), its wall contact and its drag. No floating-point reduction
+//! depends on how rayon splits the work.
 
 use crate::engine::fluid::FluidForcing;
 use crate::engine::kernel::{self, HmParams, KernelPath};
@@ -209,20 +211,23 @@ fn hist_for(mode: SpringMode, r: &mut Rk4Hist) -> Option<&mut Rk4Hist> {
     }
 }
 
-/// One candidate pair: its force into `o`; returns (touching, overlap).
+/// One candidate pair, whose j is shifted by `shift` (m) and whose law has
+/// the coefficients `co`: its force into `o`; returns (touching, overlap).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn pair_kernel<C: ContactModel>(
     law: &C,
     k: &Kinematics,
     p: &Pair,
+    shift: DVec3,
+    co: &PairCoeffs,
     spring: &mut DVec3,
     o: &mut PairOut,
     r: Option<&mut Rk4Hist>,
     mode: SpringMode,
 ) -> (usize, f64) {
     let (i, j) = (p.i as usize, p.j as usize);
-    let d = k.pos[i] - (k.pos[j] + p.shift);
+    let d = k.pos[i] - (k.pos[j] + shift);
     let (ri, rj) = (k.radius[i], k.radius[j]);
     let rs = ri + rj;
     let r2 = d.length_squared();
@@ -237,7 +242,7 @@ fn pair_kernel<C: ContactModel>(
     let v_rel = k.vel[i] - k.vel[j] - (ri * k.omega[i] + rj * k.omega[j]).cross(n);
     let vn = v_rel.dot(n);
     let vt = v_rel - vn * n;
-    let cf = touching(law, &p.coeffs, delta, n, vn, vt, spring, r, mode);
+    let cf = touching(law, co, delta, n, vn, vt, spring, r, mode);
     o.f = cf.force;
     o.c = cf.ft.cross(n);
     (1, delta)
@@ -293,16 +298,16 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         mode: SpringMode,
     ) {
         let (dt, store) = rolling_increment(mode, self.dt());
-        let (out, mass) = (&self.out, &self.props.mass);
+        let (out, mass, nl) = (&self.out, &self.props.mass, &self.nl);
         self.roll_out
             .par_iter_mut()
             .zip(springs.par_iter_mut())
-            .zip(self.nl.pairs.par_iter())
-            .zip(out.par_iter())
+            .zip(nl.pairs.par_iter().zip(nl.coeffs.par_iter()))
+            .zip(self.slot.par_iter())
             .with_min_len(1024)
-            .for_each(|(((m, sp), p), o)| {
+            .for_each(|(((m, sp), (p, co)), &slot)| {
                 let (i, j) = (p.i as usize, p.j as usize);
-                let d = k.pos[i] - (k.pos[j] + p.shift);
+                let d = k.pos[i] - (k.pos[j] + nl.shift(p));
                 let (ri, rj) = (k.radius[i], k.radius[j]);
                 let r2 = d.length_squared();
                 if r2 >= (ri + rj) * (ri + rj) {
@@ -316,8 +321,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 let n = d * (1.0 / dist);
                 let w = k.omega[i] - k.omega[j];
                 let c = RollingContact {
-                    fn_mag: o.f.dot(n),
-                    kn: 1.5 * p.coeffs.kn * (ri + rj - dist).sqrt(),
+                    fn_mag: out[slot as usize].f.dot(n),
+                    kn: 1.5 * co.kn * (ri + rj - dist).sqrt(),
                     r_r: ri * rj / (ri + rj),
                     i_r: rolling_inertia(&[(k.fixed[i], mass[i], ri), (k.fixed[j], mass[j], rj)]),
                     omega: w - w.dot(n) * n,
@@ -344,44 +349,69 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         {
             const CHUNK: usize = kernel::MAX_CHUNK;
             let (path, law) = (self.kernel, HmParams { mu, no_attraction });
+            let images = &self.nl.images;
+            // out[0] is the slot of zeros; chunk c's outputs start at 1 + c CHUNK
             let chunks = self
                 .nl
                 .pairs
                 .par_chunks(CHUNK)
+                .zip(self.nl.coeffs.par_chunks(CHUNK))
                 .zip(springs.par_chunks_mut(CHUNK))
-                .zip(self.out.par_chunks_mut(CHUNK));
-            let run = |pairs, springs, out, hist| {
+                .zip(self.out[1..].par_chunks_mut(CHUNK))
+                .zip(self.slot.par_chunks_mut(CHUNK))
+                .enumerate();
+            let run = |ci: usize, (pairs, coeffs), springs, out, slot, hist| {
                 let c = kernel::Chunk {
                     pairs,
+                    coeffs,
+                    images,
                     springs,
                     out,
+                    slot,
+                    base: (1 + ci * CHUNK) as u32,
                     hist,
                 };
                 kernel::pairs_hertz_mindlin(path, law, k, c, mode)
             };
             return match mode {
                 SpringMode::Verlet(_) => chunks
-                    .map(|((pr, s), o)| run(pr, s, o, &mut []))
+                    .map(|(ci, (((pc, s), o), sl))| run(ci, pc, s, o, sl, &mut []))
                     .reduce(|| (0, 0.0), red),
                 _ => chunks
                     .zip(self.rk_pairs.par_chunks_mut(CHUNK))
-                    .map(|(((pr, s), o), h)| run(pr, s, o, h))
+                    .map(|((ci, (((pc, s), o), sl)), h)| run(ci, pc, s, o, sl, h))
                     .reduce(|| (0, 0.0), red),
             };
         }
-        let law = &self.contact;
-        let pairs = self.nl.pairs.par_iter().zip(springs.par_iter_mut());
+        // the scalar kernel: pair k's output in slot k + 1
+        let (law, nl, k_) = (&self.contact, &self.nl, k);
+        let pairs = nl
+            .pairs
+            .par_iter()
+            .zip(nl.coeffs.par_iter())
+            .zip(springs.par_iter_mut())
+            .zip(self.out[1..].par_iter_mut())
+            .zip(self.slot.par_iter_mut())
+            .enumerate();
+        let slot_of = |k: usize, sl: &mut u32, r: (usize, f64)| {
+            *sl = if r.0 == 1 { k as u32 + 1 } else { 0 };
+            r
+        };
         match mode {
             SpringMode::Verlet(_) => pairs
-                .zip(self.out.par_iter_mut())
                 .with_min_len(1024)
-                .map(|((p, s), o)| pair_kernel(law, k, p, s, o, None, mode))
+                .map(|(k, ((((p, co), s), o), sl))| {
+                    let r = pair_kernel(law, k_, p, nl.shift(p), co, s, o, None, mode);
+                    slot_of(k, sl, r)
+                })
                 .reduce(|| (0, 0.0), red),
             _ => pairs
-                .zip(self.out.par_iter_mut())
                 .zip(self.rk_pairs.par_iter_mut())
                 .with_min_len(1024)
-                .map(|(((p, s), o), r)| pair_kernel(law, k, p, s, o, Some(r), mode))
+                .map(|((k, ((((p, co), s), o), sl)), r)| {
+                    let r = pair_kernel(law, k_, p, nl.shift(p), co, s, o, Some(r), mode);
+                    slot_of(k, sl, r)
+                })
                 .reduce(|| (0, 0.0), red),
         }
     }
@@ -430,7 +460,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
 
         // gather per particle: body, pairs (canonical order), wall, drag
         let nl = &self.nl;
-        let out = &self.out;
+        let (out, slot) = (&self.out, &self.slot);
         let props = &self.props;
         let fluid_f = &self.fluid_f;
         let drag_on = flow.drag_on && self.drag.is_some();
@@ -466,12 +496,13 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 }
                 let mut fs = props.body[i];
                 let mut cs = DVec3::ZERO;
-                for o in &out[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
+                for &s in &slot[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
+                    let o = &out[s as usize];
                     fs += o.f;
                     cs += o.c;
                 }
                 for &pidx in &nl.rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
-                    let o = &out[pidx as usize];
+                    let o = &out[slot[pidx as usize] as usize];
                     fs -= o.f;
                     cs += o.c;
                 }

@@ -6,16 +6,16 @@
 //! registers, with branches (touching or not, the no-attraction clamp, the
 //! Coulomb cap, the spring rotation's special cases) turned into per-lane
 //! selects. It is compiled three times, for AVX-512 (8 lanes), AVX2 (4) and
-//! the baseline (2 lanes, SSE2 on x86-64), and the path is chosen at run
-//! time from the CPU's features and vendor ([`KernelPath`]).
+//! the baseline (2 lanes, SSE2 on x86-64), from one source, and the path is
+//! chosen at run time from the CPU's features ([`KernelPath`]).
 //!
 //! Each chunk runs in two passes: pass 1 tests every candidate's distance
 //! and ends the contacts that do not touch, `L` candidates at a time and
 //! without a branch on the outcome ([`pass1_blocks`]); pass 2 evaluates the
-//! touching pairs, `L` at a time. With AVX-512, pass 1 tests eight candidates at a
-//! time and pass 2 (velocity Verlet) fetches its inputs with gather and
-//! writes its outputs with scatter instructions, straight from and to the
-//! state's arrays of 3-vectors; the other paths copy them lane by lane.
+//! touching pairs, `L` at a time. Pass 1 reads only what the test needs: a
+//! 12-byte [`Pair`] (the two indices and the code of j's periodic image),
+//! two positions and two radii; the law's coefficients live in a second
+//! array that only pass 2, for the touching pairs, reads.
 //!
 //! **The same bits on every path.** Every lane performs the IEEE operations
 //! of the scalar kernel (`engine::forces`, written with glam) in the same
@@ -29,7 +29,8 @@
 //! --release --test golden` passes as the default does).
 
 use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
-use crate::engine::neighbor::Pair;
+use crate::engine::neighbor::{Pair, IMAGES};
+use crate::laws::contact::PairCoeffs;
 use glam::DVec3;
 
 /// Which compiled version of the vectorised pair kernel runs.
@@ -54,43 +55,19 @@ impl KernelPath {
         KernelPath::Scalar,
     ];
 
-    /// The paths chosen by default, in order of preference: those measured
-    /// faster than the scalar kernel on the bench bed (docs/performance.md,
-    /// CPU time per step, 1 thread, medians of 5, on an Intel Xeon: AVX-512
-    /// 0.88-0.92x the scalar kernel's, AVX2 0.93-1.02x (faster with the
-    /// fluid on, even without), 2 lanes 1.3x, so the 2-lane path is never
-    /// chosen).
-    const PREFERRED: [KernelPath; 3] = [KernelPath::Avx512, KernelPath::Avx2, KernelPath::Scalar];
-
-    /// The order on AMD CPUs: AVX2 first. On an AMD EPYC of the Zen 4
-    /// generation (family 25, model 17), which has AVX-512, the AVX-512 path
-    /// ran at 0.69x the AVX2 path's particle-steps per second (3000-grain
-    /// bench bed, no fluid, 1 thread, three alternating rounds) and at
-    /// 0.80x on the 15 000-grain bed of run 3b with the fluid on: Zen 4
-    /// executes 512-bit instructions as two 256-bit halves, and its
-    /// 512-bit gathers and scatters, which that path uses to fetch and
-    /// store the lanes, are slow (docs/performance.md, "Kernel paths on
-    /// an AMD CPU with AVX-512"). Every path gives the same bits, so the
-    /// order changes only the speed.
-    const PREFERRED_AMD: [KernelPath; 3] =
-        [KernelPath::Avx2, KernelPath::Avx512, KernelPath::Scalar];
-
-    /// Whether the CPU's vendor string (CPUID leaf 0) is AMD's.
-    fn cpu_is_amd() -> bool {
-        #[cfg(target_arch = "x86_64")]
-        {
-            // SAFETY: CPUID leaf 0 exists on every x86-64 CPU
-            #[allow(unused_unsafe)]
-            let r = unsafe { std::arch::x86_64::__cpuid(0) };
-            let mut v = [0u8; 12];
-            v[..4].copy_from_slice(&r.ebx.to_le_bytes());
-            v[4..8].copy_from_slice(&r.edx.to_le_bytes());
-            v[8..].copy_from_slice(&r.ecx.to_le_bytes());
-            &v == b"AuthenticAMD"
-        }
-        #[cfg(not(target_arch = "x86_64"))]
-        false
-    }
+    /// The paths chosen by default, in order of preference: AVX2, then
+    /// AVX-512, then the scalar kernel. Until 2026-12-24 the AVX-512 path
+    /// was hand-written with gather and scatter instructions at the offsets
+    /// of the old 64-byte pair record, and came first on Intel CPUs, where
+    /// it was measured faster (an Intel Xeon: 0.88-0.92x the scalar
+    /// kernel's CPU time against AVX2's 0.93-1.02x), and second on AMD's
+    /// (Zen 4: 0.69x AVX2's speed; Zen 5: within the VM's noise of it).
+    /// With the 12-byte record it is the shared lane code compiled for
+    /// AVX-512, not yet measured on a CPU that has AVX-512, so the path
+    /// measured on every CPU so far comes first (docs/performance.md,
+    /// "The pair record of 12 bytes"). Every path gives the same bits, so
+    /// the order changes only the speed; `BEDLOAD_KERNEL=avx512` forces it.
+    const PREFERRED: [KernelPath; 3] = [KernelPath::Avx2, KernelPath::Avx512, KernelPath::Scalar];
 
     /// Whether this CPU can run the path.
     pub fn available(self) -> bool {
@@ -105,9 +82,9 @@ impl KernelPath {
         }
     }
 
-    /// The preferred path this CPU can run (AVX-512, then AVX2, then the
-    /// scalar kernel; on AMD CPUs AVX2 first); `BEDLOAD_KERNEL=scalar|portable|avx2|avx512`
-    /// forces one (if available).
+    /// The preferred path this CPU can run ([`Self::PREFERRED`]);
+    /// `BEDLOAD_KERNEL=scalar|portable|avx2|avx512` forces one (if
+    /// available).
     pub fn detect() -> KernelPath {
         if let Ok(v) = std::env::var("BEDLOAD_KERNEL") {
             if let Some(p) = KernelPath::ALL.into_iter().find(|p| p.name() == v) {
@@ -119,12 +96,7 @@ impl KernelPath {
                 tracing::warn!("BEDLOAD_KERNEL={v}: unknown (scalar, portable, avx2, avx512)");
             }
         }
-        let order = if KernelPath::cpu_is_amd() {
-            KernelPath::PREFERRED_AMD
-        } else {
-            KernelPath::PREFERRED
-        };
-        order
+        KernelPath::PREFERRED
             .into_iter()
             .find(|p| p.available())
             .unwrap_or(KernelPath::Scalar)
@@ -150,11 +122,23 @@ pub struct HmParams {
     pub no_attraction: bool,
 }
 
-/// Outputs of a chunk of pairs.
+/// A chunk of pairs: the candidates and their coefficients, and their
+/// outputs.
 pub(crate) struct Chunk<'a> {
     pub pairs: &'a [Pair],
+    /// The law's coefficients of each pair (read for the touching ones).
+    pub coeffs: &'a [PairCoeffs],
+    /// The shifts of the periodic images (`NeighborList::images`), m.
+    pub images: &'a [DVec3; IMAGES],
     pub springs: &'a mut [DVec3],
+    /// The chunk's part of the output buffer: the touching pairs' outputs,
+    /// in the order of pass 1's hits (as long as `pairs`).
     pub out: &'a mut [PairOut],
+    /// For each pair, where its output is: `base + h` for the `h`-th
+    /// touching pair of the chunk, 0 (a slot of zeros) for a pair apart.
+    pub slot: &'a mut [u32],
+    /// Index of `out[0]` in the whole output buffer.
+    pub base: u32,
     /// RK4 history (empty for Verlet).
     pub hist: &'a mut [Rk4Hist],
 }
@@ -181,165 +165,8 @@ pub(crate) fn pairs_hertz_mindlin(
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f")]
-unsafe fn run_avx512(
-    law: HmParams,
-    p: &Kinematics,
-    mut c: Chunk,
-    mode: SpringMode,
-) -> (usize, f64) {
-    let mut hits = [0u16; MAX_CHUNK];
-    let nh = pass1_avx512(p, &mut c, mode, &mut hits);
-    touching_avx512(law, p, c, mode, &hits[..nh])
-}
-
-/// Pass 2 with AVX-512: the touching pairs eight at a time, their inputs
-/// fetched with gather instructions and their outputs (spring, force,
-/// lever, RK4 history) written with scatter instructions; the contact
-/// itself is [`Batch::compute`], as on every path, and the RK4 history
-/// follows [`Rk4Hist::record`].
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn touching_avx512(
-    law: HmParams,
-    p: &Kinematics,
-    c: Chunk,
-    mode: SpringMode,
-    hits: &[u16],
-) -> (usize, f64) {
-    use std::arch::x86_64::*;
-    const STRIDE: usize = std::mem::size_of::<Pair>();
-    const SHIFT: usize = std::mem::offset_of!(Pair, shift);
-    const COEFFS: usize = std::mem::offset_of!(Pair, coeffs);
-    const OUT: usize = std::mem::size_of::<PairOut>() / 8;
-    const HIST: usize = std::mem::size_of::<Rk4Hist>() / 8;
-    const PREV: usize = std::mem::offset_of!(Rk4Hist, vt_prev) / 8;
-    const ACC: usize = std::mem::offset_of!(Rk4Hist, vt_acc) / 8;
-    // the field offsets the gathers rely on
-    const _: () = assert!(std::mem::size_of::<DVec3>() == 24 && OUT == 6 && HIST == 6);
-    let rk = !matches!(mode, SpringMode::Verlet(_));
-    let stores_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
-    assert!(!rk || c.hist.len() == c.pairs.len());
-    let np = p.pos.len();
-    assert!(p.vel.len() == np && p.omega.len() == np && p.radius.len() == np);
-    assert!(np < (i32::MAX / 3) as usize && c.springs.len() == c.pairs.len());
-    assert!(c.out.len() == c.pairs.len() && c.pairs.len() <= MAX_CHUNK);
-    let nh = hits.len();
-    let mut max_overlap = 0.0f64;
-    let mut b = Batch::<8>::new();
-    let (pos, vel, omega) = (
-        p.pos.as_ptr() as *const f64,
-        p.vel.as_ptr() as *const f64,
-        p.omega.as_ptr() as *const f64,
-    );
-    let rec = c.pairs.as_ptr() as *const u8;
-    let springs = c.springs.as_mut_ptr() as *mut f64;
-    let out = c.out.as_mut_ptr() as *mut f64;
-    let hist = c.hist.as_mut_ptr() as *mut f64;
-    let mut start = 0;
-    while start < nh {
-        let m = (nh - start).min(8);
-        // lanes past the end repeat the last pair (their stores repeat its values)
-        let idx: [i32; 8] = std::array::from_fn(|l| hits[start + l.min(m - 1)] as i32);
-        let mut ij = [[0i32; 8]; 2];
-        for l in 0..8 {
-            let pr = &c.pairs[idx[l] as usize];
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            assert!(i < np && j < np);
-            ij[0][l] = i as i32;
-            ij[1][l] = j as i32;
-        }
-        // SAFETY: every particle index is < np (checked above) and every
-        // pair index < the chunk's length (the hits of pass 1), so each
-        // gather and scatter stays inside its array; the scatters of
-        // repeated lanes write the same values to the same place.
-        let k = _mm256_loadu_si256(idx.as_ptr() as *const __m256i);
-        let vi = _mm256_loadu_si256(ij[0].as_ptr() as *const __m256i);
-        let vj = _mm256_loadu_si256(ij[1].as_ptr() as *const __m256i);
-        let three = _mm256_set1_epi32(3);
-        let (vi3, vj3, k3) = (
-            _mm256_mullo_epi32(vi, three),
-            _mm256_mullo_epi32(vj, three),
-            _mm256_mullo_epi32(k, three),
-        );
-        let krec = _mm256_mullo_epi32(k, _mm256_set1_epi32(STRIDE as i32));
-        let kout = _mm256_mullo_epi32(k, _mm256_set1_epi32(OUT as i32));
-        let khist = _mm256_mullo_epi32(k, _mm256_set1_epi32(HIST as i32));
-        let field = |off: usize| _mm512_i32gather_pd::<1>(krec, rec.add(off) as *const f64);
-        for q in 0..3 {
-            let xi = _mm512_i32gather_pd::<8>(vi3, pos.add(q));
-            let xj = _mm512_i32gather_pd::<8>(vj3, pos.add(q));
-            let sh = field(SHIFT + 8 * q);
-            _mm512_storeu_pd(
-                b.d[q].as_mut_ptr(),
-                _mm512_sub_pd(xi, _mm512_add_pd(xj, sh)),
-            );
-            let ui = _mm512_i32gather_pd::<8>(vi3, vel.add(q));
-            let uj = _mm512_i32gather_pd::<8>(vj3, vel.add(q));
-            _mm512_storeu_pd(b.vij[q].as_mut_ptr(), _mm512_sub_pd(ui, uj));
-            _mm512_storeu_pd(
-                b.oi[q].as_mut_ptr(),
-                _mm512_i32gather_pd::<8>(vi3, omega.add(q)),
-            );
-            _mm512_storeu_pd(
-                b.oj[q].as_mut_ptr(),
-                _mm512_i32gather_pd::<8>(vj3, omega.add(q)),
-            );
-            let sq = _mm512_i32gather_pd::<8>(k3, springs.add(q) as *const f64);
-            _mm512_storeu_pd(b.spring[q].as_mut_ptr(), sq);
-            if rk {
-                let pq = _mm512_i32gather_pd::<8>(khist, hist.add(PREV + q) as *const f64);
-                _mm512_storeu_pd(b.prev[q].as_mut_ptr(), pq);
-            }
-        }
-        _mm512_storeu_pd(
-            b.ri.as_mut_ptr(),
-            _mm512_i32gather_pd::<8>(vi, p.radius.as_ptr()),
-        );
-        _mm512_storeu_pd(
-            b.rj.as_mut_ptr(),
-            _mm512_i32gather_pd::<8>(vj, p.radius.as_ptr()),
-        );
-        use crate::laws::contact::PairCoeffs as Pc;
-        use std::mem::offset_of;
-        for (lanes, off) in [
-            (&mut b.kn, offset_of!(Pc, kn)),
-            (&mut b.kt, offset_of!(Pc, kt)),
-            (&mut b.en, offset_of!(Pc, en)),
-            (&mut b.et, offset_of!(Pc, et)),
-        ] {
-            _mm512_storeu_pd(lanes.as_mut_ptr(), field(COEFFS + off));
-        }
-        b.compute(law, mode);
-        for q in 0..3 {
-            if stores_spring {
-                let s_out = _mm512_loadu_pd(b.s_out[q].as_ptr());
-                _mm512_i32scatter_pd::<8>(springs.add(q), k3, s_out);
-            }
-            if rk {
-                // Rk4Hist::record: the previous stage's v_t, and the
-                // weighted sum (started at stage 1, then acc + w v_t)
-                let vt = _mm512_loadu_pd(b.vt[q].as_ptr());
-                _mm512_i32scatter_pd::<8>(hist.add(PREV + q), khist, vt);
-                let acc = match mode {
-                    SpringMode::Rk4Stage(_, w) => {
-                        let old = _mm512_i32gather_pd::<8>(khist, hist.add(ACC + q) as *const f64);
-                        _mm512_add_pd(old, _mm512_mul_pd(_mm512_set1_pd(w), vt))
-                    }
-                    _ => vt,
-                };
-                _mm512_i32scatter_pd::<8>(hist.add(ACC + q), khist, acc);
-            }
-            let f = _mm512_loadu_pd(b.force[q].as_ptr());
-            _mm512_i32scatter_pd::<8>(out.add(q), kout, f);
-            let lever = _mm512_loadu_pd(b.lever[q].as_ptr());
-            _mm512_i32scatter_pd::<8>(out.add(3 + q), kout, lever);
-        }
-        for l in 0..m {
-            max_overlap = max_overlap.max(b.delta[l]);
-        }
-        start += 8;
-    }
-    (nh, max_overlap)
+unsafe fn run_avx512(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
+    run_lanes::<PASS1_BLOCK, AVX512_BATCH>(law, p, c, mode)
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -350,9 +177,11 @@ unsafe fn run_avx2(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) ->
 
 /// Pass 1 without a branch on the outcome, `L` candidates at a time: the
 /// distance test ([`touches`]), then every candidate's index written to
-/// `hits` and the count advanced by its outcome, and the output slot,
-/// spring and RK4 history of each pair apart cleared with a bit mask, as
-/// [`end_contact`] and [`forces::separated`] clear them. Whether a candidate touches is close to a coin toss (45% do), so
+/// `hits` and the count advanced by its outcome, its output slot set
+/// ([`Chunk::slot`]: pass 2 writes the touching pairs' outputs one after
+/// the other), and the spring and RK4 history of each pair apart cleared
+/// with a bit mask, as [`end_contact`] and [`forces::separated`] clear
+/// them. Whether a candidate touches is close to a coin toss (45% do), so
 /// a branch on it is mispredicted about every other candidate.
 ///
 /// [`forces::separated`]: crate::engine::forces::separated
@@ -364,7 +193,7 @@ fn pass1_blocks<const L: usize>(
     hits: &mut [u16; MAX_CHUNK],
 ) -> usize {
     let n = c.pairs.len();
-    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n);
+    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n && c.slot.len() == n);
     let rk = !matches!(mode, SpringMode::Verlet(_));
     assert!(!rk || c.hist.len() == n);
     let clears_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
@@ -383,16 +212,16 @@ fn pass1_blocks<const L: usize>(
         let blk: &[Pair; L] = c.pairs[k..k + L].try_into().unwrap();
         let mut touch = [false; L];
         for (t, pr) in touch.iter_mut().zip(blk) {
-            *t = touches(p, pr);
+            *t = touches(p, c.images, pr);
         }
+        let slots: &mut [u32; L] = (&mut c.slot[k..k + L]).try_into().unwrap();
         for (l, &t) in touch.iter().enumerate() {
             hits[nh] = (k + l) as u16;
+            slots[l] = (c.base + nh as u32) & 0u32.wrapping_sub(t as u32);
             nh += t as usize;
         }
         for (l, &t) in touch.iter().enumerate() {
             let keep = 0u64.wrapping_sub(t as u64);
-            let o = &mut c.out[k + l];
-            (o.f, o.c) = (mask(o.f, keep), mask(o.c, keep));
             if clears_spring {
                 let s = &mut c.springs[k + l];
                 *s = mask(*s, keep);
@@ -471,7 +300,7 @@ impl<const L: usize> Batch<L> {
         let n = p.pos.len();
         let ok = p.vel.len() == n && p.omega.len() == n && p.radius.len() == n;
         let np = c.pairs.len();
-        let pair_ok = c.springs.len() == np && (!rk || c.hist.len() == np);
+        let pair_ok = c.springs.len() == np && c.coeffs.len() == np && (!rk || c.hist.len() == np);
         assert!(pair_ok && idx.iter().all(|&k| k < np));
         // SAFETY: every pair index was checked above to be < np, the length
         // of the chunk's pairs, springs and (RK4) history.
@@ -485,11 +314,11 @@ impl<const L: usize> Batch<L> {
         // length of each particle array.
         let at = |a: &[DVec3], i: usize| unsafe { *a.get_unchecked(i) };
         for l in 0..L {
-            let pr = pair(l);
+            let sh = c.images[(pair(l).image as usize) & (IMAGES - 1)];
             let (pi, pj) = (at(p.pos, ti[l]), at(p.pos, tj[l]));
-            self.d[0][l] = pi.x - (pj.x + pr.shift.x);
-            self.d[1][l] = pi.y - (pj.y + pr.shift.y);
-            self.d[2][l] = pi.z - (pj.z + pr.shift.z);
+            self.d[0][l] = pi.x - (pj.x + sh.x);
+            self.d[1][l] = pi.y - (pj.y + sh.y);
+            self.d[2][l] = pi.z - (pj.z + sh.z);
         }
         for l in 0..L {
             let (vi, vj) = (at(p.vel, ti[l]), at(p.vel, tj[l]));
@@ -510,7 +339,8 @@ impl<const L: usize> Batch<L> {
             // SAFETY: as above
             self.ri[l] = unsafe { *p.radius.get_unchecked(ti[l]) };
             self.rj[l] = unsafe { *p.radius.get_unchecked(tj[l]) };
-            let co = &pair(l).coeffs;
+            // SAFETY: as for the pairs (the coefficients have their length)
+            let co = unsafe { c.coeffs.get_unchecked(idx[l]) };
             self.kn[l] = co.kn;
             self.kt[l] = co.kt;
             self.en[l] = co.en;
@@ -638,6 +468,10 @@ impl<const L: usize> Batch<L> {
 /// overlap): chosen by measurement, docs/performance.md.
 const PASS1_BLOCK: usize = 16;
 const AVX2_BATCH: usize = 16;
+/// Pairs per batch of pass 2 on the AVX-512 path: two chains of 8-lane
+/// instructions (not measured: no CPU of the sessions since this path
+/// became the shared lane code had AVX-512).
+const AVX512_BATCH: usize = 16;
 /// Most pairs a chunk may hold.
 pub(crate) const MAX_CHUNK: usize = 1024;
 
@@ -664,8 +498,9 @@ fn pass1_one(
     hits: &mut [u16; MAX_CHUNK],
     nh: &mut usize,
 ) {
-    if touches(p, &c.pairs[k]) {
+    if touches(p, c.images, &c.pairs[k]) {
         hits[*nh] = k as u16;
+        c.slot[k] = c.base + *nh as u32;
         *nh += 1;
     } else {
         end_contact(c, k, mode);
@@ -673,10 +508,9 @@ fn pass1_one(
 }
 
 /// Whether pair `pr` touches: `|x_i - (x_j + s)|^2 < (r_i + r_j)^2`, the
-/// scalar kernel's test with its grouping (pass 1 on every path but
-/// AVX-512, whose gathers do the same operations).
+/// scalar kernel's test with its grouping (pass 1 on every path).
 #[inline(always)]
-fn touches(p: &Kinematics, pr: &Pair) -> bool {
+fn touches(p: &Kinematics, images: &[DVec3; IMAGES], pr: &Pair) -> bool {
     let (i, j) = (pr.i as usize, pr.j as usize);
     let np = p.pos.len();
     assert!(i < np && j < np && p.radius.len() == np);
@@ -689,12 +523,13 @@ fn touches(p: &Kinematics, pr: &Pair) -> bool {
             *p.radius.get_unchecked(j),
         )
     };
-    let d = xi - (xj + pr.shift);
+    let d = xi - (xj + images[(pr.image as usize) & (IMAGES - 1)]);
     let rs = ri + rj;
     d.length_squared() < rs * rs
 }
 
-/// Pair `k` of the chunk does not touch: spring, RK4 history and output end.
+/// Pair `k` of the chunk does not touch: spring and RK4 history end, and
+/// its output is the slot of zeros.
 #[inline(always)]
 fn end_contact(c: &mut Chunk, k: usize, mode: SpringMode) {
     let h = if matches!(mode, SpringMode::Verlet(_)) {
@@ -703,92 +538,7 @@ fn end_contact(c: &mut Chunk, k: usize, mode: SpringMode) {
         Some(&mut c.hist[k])
     };
     crate::engine::forces::separated(&mut c.springs[k], h, mode);
-    c.out[k] = PairOut::default();
-}
-
-/// Pass 1 with AVX-512: the distance test of eight candidates at a time,
-/// their positions, shifts and radii fetched with gather instructions. The
-/// operations are the scalar test's, `|x_i - (x_j + s)|^2 < (r_i + r_j)^2`
-/// with the same grouping, so the same pairs touch.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn pass1_avx512(
-    p: &Kinematics,
-    c: &mut Chunk,
-    mode: SpringMode,
-    hits: &mut [u16; MAX_CHUNK],
-) -> usize {
-    use std::arch::x86_64::*;
-    let n = c.pairs.len();
-    let np = p.pos.len();
-    assert!(p.radius.len() == np && np < (i32::MAX / 3) as usize);
-    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n);
-    let pos = p.pos.as_ptr() as *const f64;
-    let rad = p.radius.as_ptr();
-    const STRIDE: usize = std::mem::size_of::<Pair>();
-    const SHIFT: usize = std::mem::offset_of!(Pair, shift);
-    // byte offsets of the eight lanes' shifts from the first pair's record
-    let lane_off = _mm256_setr_epi32(
-        SHIFT as i32,
-        (STRIDE + SHIFT) as i32,
-        (2 * STRIDE + SHIFT) as i32,
-        (3 * STRIDE + SHIFT) as i32,
-        (4 * STRIDE + SHIFT) as i32,
-        (5 * STRIDE + SHIFT) as i32,
-        (6 * STRIDE + SHIFT) as i32,
-        (7 * STRIDE + SHIFT) as i32,
-    );
-    let mut nh = 0;
-    let mut k = 0;
-    while k + 8 <= n {
-        let (mut ii, mut jj) = ([0i32; 8], [0i32; 8]);
-        for l in 0..8 {
-            let pr = &c.pairs[k + l];
-            let (i, j) = (pr.i as usize, pr.j as usize);
-            assert!(i < np && j < np);
-            (ii[l], jj[l]) = (i as i32, j as i32);
-        }
-        // SAFETY: every index was checked to be < np, the length of `pos`
-        // (3 np f64) and `radius`; the shifts lie inside pairs k..k+8 (< n).
-        let vi = _mm256_loadu_si256(ii.as_ptr() as *const __m256i);
-        let vj = _mm256_loadu_si256(jj.as_ptr() as *const __m256i);
-        let three = _mm256_set1_epi32(3);
-        let (vi3, vj3) = (_mm256_mullo_epi32(vi, three), _mm256_mullo_epi32(vj, three));
-        let rec = (c.pairs.as_ptr() as *const u8).add(k * STRIDE) as *const f64;
-        let comp = |q: usize| {
-            let xi = _mm512_i32gather_pd::<8>(vi3, pos.add(q));
-            let xj = _mm512_i32gather_pd::<8>(vj3, pos.add(q));
-            let sh =
-                _mm512_i32gather_pd::<1>(lane_off, (rec as *const u8).add(8 * q) as *const f64);
-            _mm512_sub_pd(xi, _mm512_add_pd(xj, sh))
-        };
-        let (dx, dy, dz) = (comp(0), comp(1), comp(2));
-        let r2 = _mm512_add_pd(
-            _mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
-            _mm512_mul_pd(dz, dz),
-        );
-        let rs = _mm512_add_pd(
-            _mm512_i32gather_pd::<8>(vi, rad),
-            _mm512_i32gather_pd::<8>(vj, rad),
-        );
-        let touch = _mm512_cmp_pd_mask::<_CMP_LT_OQ>(r2, _mm512_mul_pd(rs, rs));
-        for l in 0..8 {
-            hits[nh] = (k + l) as u16;
-            nh += ((touch >> l) & 1) as usize;
-        }
-        let mut apart = !touch;
-        while apart != 0 {
-            let l = apart.trailing_zeros() as usize;
-            apart &= apart - 1;
-            end_contact(c, k + l, mode);
-        }
-        k += 8;
-    }
-    while k < n {
-        pass1_one(p, c, k, mode, hits, &mut nh);
-        k += 1;
-    }
-    nh
+    c.slot[k] = 0;
 }
 
 /// Pass 2 of a chunk: the touching pairs `hits`, `L` at a time.
@@ -823,7 +573,7 @@ fn run_lanes_touching<const L: usize>(
             if rk {
                 c.hist[k].record(mode, Batch::v(&b.vt, l));
             }
-            c.out[k] = PairOut {
+            c.out[start + l] = PairOut {
                 f: Batch::v(&b.force, l),
                 c: Batch::v(&b.lever, l),
             };

@@ -17,17 +17,46 @@ use crate::laws::contact::PairCoeffs;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// One candidate pair of the Verlet list.
-#[derive(Debug, Clone, Copy, Default)]
+/// One candidate pair of the Verlet list: 12 bytes, what the distance
+/// test of every candidate reads (the law's coefficients, which only the
+/// touching pairs need, are in [`NeighborList::coeffs`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[repr(C)]
 pub struct Pair {
     /// First particle (i < j).
     pub i: u32,
     /// Second particle.
     pub j: u32,
-    /// Periodic shift added to j's position, m (multiples of Lx, Ly).
-    pub shift: DVec3,
-    /// Stiffness and damping of the pair.
-    pub coeffs: PairCoeffs,
+    /// Periodic image of j: the shift added to j's position is
+    /// `NeighborList::images[image]` ([`image_code`]).
+    pub image: u32,
+}
+
+/// The code of the periodic image `(sx, sy)` (each -1, 0 or 1: j's
+/// position is shifted by `sx Lx` in x and `sy Ly` in y), an index into
+/// [`NeighborList::images`].
+#[inline]
+pub fn image_code(sx: i64, sy: i64) -> u32 {
+    debug_assert!((-1..=1).contains(&sx) && (-1..=1).contains(&sy));
+    ((sx + 1) + 3 * (sy + 1)) as u32
+}
+
+/// Entries of the image table: the 9 codes of [`image_code`], padded to
+/// 16 so that `images[(code & 15)]` needs no bounds check.
+pub const IMAGES: usize = 16;
+
+/// The shifts of the 9 periodic images, m, in the order of [`image_code`]
+/// (the rest zero): `(sx Lx, sy Ly, 0)`, computed as the cell search
+/// computes them, so a pair's shift has the bits it had when each pair
+/// stored its own.
+pub fn image_table(lx: f64, ly: f64) -> [DVec3; IMAGES] {
+    let mut t = [DVec3::ZERO; IMAGES];
+    for sy in -1..=1i64 {
+        for sx in -1..=1i64 {
+            t[image_code(sx, sy) as usize] = DVec3::new(sx as f64 * lx, sy as f64 * ly, 0.0);
+        }
+    }
+    t
 }
 
 /// No upstream neighbour.
@@ -38,6 +67,10 @@ pub const NONE: u32 = u32::MAX;
 pub struct NeighborList {
     /// Candidate pairs sorted by (i, j).
     pub pairs: Vec<Pair>,
+    /// Stiffness and damping of each pair of `pairs` (same index).
+    pub coeffs: Vec<PairCoeffs>,
+    /// The shifts of the periodic images, m ([`image_table`]).
+    pub images: [DVec3; IMAGES],
     /// For particle k, pairs `own_start[k]..own_start[k+1]` have i = k.
     pub own_start: Vec<u32>,
     /// For particle k, `rev[rev_start[k]..rev_start[k+1]]` are the pairs with j = k.
@@ -108,6 +141,12 @@ impl Grid {
 }
 
 impl NeighborList {
+    /// The periodic shift added to j's position in pair `p`, m.
+    #[inline(always)]
+    pub fn shift(&self, p: &Pair) -> DVec3 {
+        self.images[(p.image as usize) & (IMAGES - 1)]
+    }
+
     /// True when some particle moved more than half the skin since the last build.
     pub fn needs_rebuild(&self, pos: &[DVec3], skin: f64) -> bool {
         if self.ref_pos.len() != pos.len() {
@@ -133,7 +172,14 @@ impl NeighborList {
     ) {
         let grid = Grid::new(pos, geo);
         self.bin(pos, &grid);
-        self.pairs = self.candidate_pairs(pos, radius, fixed, geo, &grid, coeffs);
+        self.images = image_table(geo.lx, geo.ly);
+        self.pairs = self.candidate_pairs(pos, radius, fixed, geo, &grid);
+        self.coeffs.clear();
+        self.coeffs.par_extend(
+            self.pairs
+                .par_iter()
+                .map(|p| coeffs(p.i as usize, p.j as usize)),
+        );
         self.index_pairs(pos.len());
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(pos);
@@ -172,14 +218,14 @@ impl NeighborList {
 
     /// Visit the particles of the cells around `p` (x offsets `dxs`, y and
     /// z offsets -1..=1, periodic in x and y) with the periodic shift of
-    /// their cell, in a fixed order.
+    /// their cell and its [`image_code`], in a fixed order.
     fn visit(
         &self,
         grid: &Grid,
         geo: &Geometry,
         p: DVec3,
         dxs: std::ops::RangeInclusive<i64>,
-        mut f: impl FnMut(u32, DVec3),
+        mut f: impl FnMut(u32, DVec3, u32),
     ) {
         let (cx, cy, cz) = grid.cell(p);
         for dz in -1..=1 {
@@ -192,8 +238,9 @@ impl NeighborList {
                 for dx in dxs.clone() {
                     let (x, sx) = wrap(cx + dx, grid.nx);
                     let shift = DVec3::new(sx as f64 * geo.lx, sy as f64 * geo.ly, 0.0);
+                    let code = image_code(sx, sy);
                     for &j in self.cell(grid.id(x, y, z)) {
-                        f(j, shift);
+                        f(j, shift, code);
                     }
                 }
             }
@@ -214,7 +261,6 @@ impl NeighborList {
         fixed: &[bool],
         geo: &Geometry,
         grid: &Grid,
-        coeffs: &(dyn Fn(usize, usize) -> PairCoeffs + Sync),
     ) -> Vec<Pair> {
         const BLOCK: usize = 256;
         let n = pos.len();
@@ -227,7 +273,7 @@ impl NeighborList {
                 for i in b * BLOCK..((b + 1) * BLOCK).min(n) {
                     row.clear();
                     let pi = pos[i];
-                    self.visit(grid, geo, pi, -1..=1, |j, shift| {
+                    self.visit(grid, geo, pi, -1..=1, |j, shift, image| {
                         let j = j as usize;
                         if j <= i || (fixed[i] && fixed[j]) {
                             return;
@@ -238,8 +284,7 @@ impl NeighborList {
                             row.push(Pair {
                                 i: i as u32,
                                 j: j as u32,
-                                shift,
-                                coeffs: coeffs(i, j),
+                                image,
                             });
                         }
                     });
@@ -300,7 +345,7 @@ impl NeighborList {
                 let pi = pos[i];
                 let mut best = (NONE, DVec3::ZERO);
                 let mut best_dx = geo.shield_range;
-                self.visit(grid, geo, pi, -kx..=0, |j, shift| {
+                self.visit(grid, geo, pi, -kx..=0, |j, shift, _| {
                     let j = j as usize;
                     if j == i {
                         return;
@@ -404,6 +449,64 @@ pub fn slab_order(pos: &[DVec3], cell: f64, lx: f64, ly: f64) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The 12-byte records with their image codes give every pair within
+    /// the cutoff, found by brute force over the 9 periodic images, with
+    /// the shift that brings j next to i (grains in the corners of the box
+    /// touch across both periodic edges).
+    #[test]
+    fn image_codes_give_the_pairs_and_shifts_of_a_brute_force_search() {
+        let (r, skin) = (0.004, 0.001);
+        let (lx, ly) = (7.0 * 1.9 * r, 5.0 * 1.9 * r);
+        // two layers of a 7 x 5 lattice 1.9 r apart, the upper one shifted
+        // by half a spacing in x and y and 1.2 r up (so each grain is within
+        // 1.8 r of four below it), jittered and wrapped into the box
+        let mut pos = Vec::new();
+        for k in 0..2 {
+            for b in 0..5 {
+                for a in 0..7 {
+                    let jit = 0.1 * r * (((a * 7 + b * 3 + k * 5) % 11) as f64 / 11.0 - 0.5);
+                    let h = 0.5 * k as f64;
+                    let x = ((a as f64 + h) * lx / 7.0 - 0.2 * r + jit).rem_euclid(lx);
+                    let y = ((b as f64 + h) * ly / 5.0 - 0.3 * r - jit).rem_euclid(ly);
+                    pos.push(DVec3::new(x, y, r + k as f64 * 1.2 * r));
+                }
+            }
+        }
+        let n = pos.len();
+        let (radius, fixed) = (vec![r; n], vec![false; n]);
+        let geo = Geometry {
+            lx,
+            ly,
+            skin,
+            r_max: r,
+            shield_range: 0.0,
+        };
+        let mut nl = NeighborList::default();
+        nl.rebuild(&pos, &radius, &fixed, &geo, &|_, _| PairCoeffs::default());
+        assert_eq!(std::mem::size_of::<Pair>(), 12);
+        assert_eq!(nl.coeffs.len(), nl.pairs.len());
+        let cut = 2.0 * r + skin;
+        let mut brute = Vec::new();
+        for i in 0..n {
+            for j in i + 1..n {
+                for sy in -1..=1i64 {
+                    for sx in -1..=1i64 {
+                        let sh = DVec3::new(sx as f64 * lx, sy as f64 * ly, 0.0);
+                        if (pos[i] - (pos[j] + sh)).length_squared() < cut * cut {
+                            brute.push((i as u32, j as u32, sh));
+                        }
+                    }
+                }
+            }
+        }
+        let found: Vec<(u32, u32, DVec3)> =
+            nl.pairs.iter().map(|p| (p.i, p.j, nl.shift(p))).collect();
+        assert_eq!(found, brute);
+        assert!(brute.len() >= 3 * n, "{} pairs", brute.len());
+        // pairs across both periodic edges at once are among them
+        assert!(brute.iter().any(|p| p.2.x != 0.0 && p.2.y != 0.0));
+    }
 
     /// Slabs one cell thick across the longer side come in order along it,
     /// and within a slab the cells follow the Z curve of (across, z);

@@ -56,7 +56,11 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     wall_kind: crate::config::WallKind,
     /// Neighbour list.
     pub nl: NeighborList,
+    /// The pair kernel's outputs (force on i and lever of each touching
+    /// pair), N; entry 0 stays zero, the output of every pair apart.
     pub(crate) out: Vec<PairOut>,
+    /// Where pair k's output is in `out` (0 while it does not touch).
+    pub(crate) slot: Vec<u32>,
     pub(crate) rk_pairs: Vec<Rk4Hist>,
     pub(crate) rk_wall: Vec<Rk4Hist>,
     pub(crate) fluid_f: Vec<DVec3>,
@@ -191,7 +195,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             material: material(cfg),
             wall_kind: cfg.contact.wall,
             nl: NeighborList::default(),
-            out: Vec::new(),
+            out: vec![PairOut::default()],
+            slot: Vec::new(),
             rk_pairs: Vec::new(),
             rk_wall: vec![Rk4Hist::default(); n],
             fluid_f: vec![DVec3::ZERO; n],
@@ -318,7 +323,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             state
                 .contacts
                 .rekey(self.nl.pairs.iter().map(|p| (p.i, p.j)));
-            self.out.resize(self.nl.pairs.len(), PairOut::default());
+            self.out.resize(self.nl.pairs.len() + 1, PairOut::default());
+            self.slot.resize(self.nl.pairs.len(), 0);
             self.rk_pairs
                 .resize(self.nl.pairs.len(), Rk4Hist::default());
             if self.rolling.is_some() {
@@ -557,7 +563,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         let mut best = (0, None, f64::NEG_INFINITY);
         for p in &self.nl.pairs {
             let (i, j) = (p.i as usize, p.j as usize);
-            let d = (state.pos[i] - (state.pos[j] + p.shift)).length();
+            let d = (state.pos[i] - (state.pos[j] + self.nl.shift(p))).length();
             let ov = state.radius[i] + state.radius[j] - d;
             if ov > best.2 {
                 best = (i, Some(j), ov);
