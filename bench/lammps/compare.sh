@@ -22,7 +22,8 @@
 # less well than the bulk; docs/performance.md shows the numbers.
 #
 # Environment: STEPS (2000), WARMUP (200), ROUNDS (5), BED (bench/bed-3000.csv),
-# OUT (target/lammps-compare).
+# OUT (target/lammps-compare), BIN (a bedload binary; default: this tree's
+# release build).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 STEPS=${STEPS:-2000}
@@ -39,8 +40,7 @@ if ! command -v lmp > /dev/null; then
     $SUDO apt-get update > /dev/null 2>&1 && $SUDO apt-get install -y lammps > "$OUT/apt.log" 2>&1
   } || { echo "could not install lammps; see $OUT/apt.log" >&2; exit 2; }
 fi
-cargo build --release --quiet
-BIN=target/release/bedload
+if [ -z "${BIN:-}" ]; then cargo build --release --quiet; BIN=target/release/bedload; fi
 
 # Parameters from bedload's paper-3 config (the bench's base), so both codes
 # use the numbers the simulator uses.

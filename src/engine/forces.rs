@@ -461,6 +461,12 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // gather per particle: body, pairs (canonical order), wall, drag
         let nl = &self.nl;
         let (out, slot) = (&self.out, &self.slot);
+        // every slot inside the output buffer, checked once (a vectorised
+        // maximum) so that the gather reads the outputs without a check each
+        let max_slot = slot.par_iter().with_min_len(4096).copied().max();
+        assert!(max_slot.unwrap_or(0) < out.len() as u32 && slot.len() == nl.pairs.len());
+        // SAFETY: every slot is < out.len() (the assertion above)
+        let at = |s: u32| unsafe { out.get_unchecked(s as usize) };
         let props = &self.props;
         let fluid_f = &self.fluid_f;
         let drag_on = flow.drag_on && self.drag.is_some();
@@ -497,12 +503,12 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 let mut fs = props.body[i];
                 let mut cs = DVec3::ZERO;
                 for &s in &slot[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
-                    let o = &out[s as usize];
+                    let o = at(s);
                     fs += o.f;
                     cs += o.c;
                 }
                 for &pidx in &nl.rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
-                    let o = &out[slot[pidx as usize] as usize];
+                    let o = at(slot[pidx as usize]);
                     fs -= o.f;
                     cs += o.c;
                 }

@@ -220,18 +220,21 @@ fn pass1_blocks<const L: usize>(
             slots[l] = (c.base + nh as u32) & 0u32.wrapping_sub(t as u32);
             nh += t as usize;
         }
+        if clears_acc {
+            // RK4's first stage starts every contact's history: zeros
+            // written without reading the old ones (pass 2 records the
+            // touching pairs' over them)
+            c.hist[k..k + L].fill(Rk4Hist::default());
+        }
         for (l, &t) in touch.iter().enumerate() {
             let keep = 0u64.wrapping_sub(t as u64);
             if clears_spring {
                 let s = &mut c.springs[k + l];
                 *s = mask(*s, keep);
             }
-            if rk {
+            if rk && !clears_acc {
                 let h = &mut c.hist[k + l];
                 h.vt_prev = mask(h.vt_prev, keep);
-                if clears_acc {
-                    h.vt_acc = mask(h.vt_acc, keep);
-                }
             }
         }
         k += L;

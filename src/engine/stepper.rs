@@ -435,12 +435,13 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
 
     /// One RK4 stage's update: accumulate the stage derivative with weight
     /// `w` and move to the next stage's point (offset `next`), or, at the
-    /// last stage, to the end of the step.
+    /// last stage, to the end of the step. The first stage also keeps the
+    /// step-start state (`x0`, `v0`, `w0`; the force evaluation before it
+    /// does not move the grains), in the same pass.
     fn rk4_update(&mut self, state: &mut State, s: usize, w: f64, next: f64) {
         let t0 = Instant::now();
         let h = self.dt;
         let (inv_mt, inv_i) = (&self.props.inv_mt, &self.props.inv_i);
-        let (x0, v0, w0) = (&self.x0, &self.v0, &self.w0);
         let (sf, st) = (&self.sf, &self.st);
         let first = s == 0;
         let last = s == 3;
@@ -452,11 +453,17 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             .zip(self.ax.par_iter_mut())
             .zip(self.av.par_iter_mut())
             .zip(self.aw.par_iter_mut())
+            .zip(self.x0.par_iter_mut())
+            .zip(self.v0.par_iter_mut())
+            .zip(self.w0.par_iter_mut())
             .enumerate()
             .with_min_len(512)
-            .for_each(|(k, (((((p, v), om), ax), av), aw))| {
+            .for_each(|(k, ((((((((p, v), om), ax), av), aw), x0), v0), w0))| {
                 if inv_mt[k] == 0.0 {
                     return;
+                }
+                if first {
+                    (*x0, *v0, *w0) = (*p, *v, *om);
                 }
                 let a = inv_mt[k] * sf[k];
                 let al = inv_i[k] * st[k];
@@ -470,13 +477,13 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     *aw += w * al;
                 }
                 if last {
-                    *p = x0[k] + (h / 6.0) * *ax;
-                    *v = v0[k] + (h / 6.0) * *av;
-                    *om = w0[k] + (h / 6.0) * *aw;
+                    *p = *x0 + (h / 6.0) * *ax;
+                    *v = *v0 + (h / 6.0) * *av;
+                    *om = *w0 + (h / 6.0) * *aw;
                 } else {
-                    *p = x0[k] + next * *v;
-                    *v = v0[k] + next * a;
-                    *om = w0[k] + next * al;
+                    *p = *x0 + next * *v;
+                    *v = *v0 + next * a;
+                    *om = *w0 + next * al;
                 }
             });
         self.times.add(Stage::Integrate, t0.elapsed());
@@ -485,11 +492,6 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     fn step_rk4(&mut self, state: &mut State) -> StepStats {
         let h = self.dt;
         self.maybe_rebuild(state);
-        let t0 = Instant::now();
-        self.x0.copy_from_slice(&state.pos);
-        self.v0.copy_from_slice(&state.vel);
-        self.w0.copy_from_slice(&state.omega);
-        self.times.add(Stage::Integrate, t0.elapsed());
         let mut stats = StepStats::default();
         // (spring mode, weight of this stage's derivative, offset of the next stage)
         let stages = [
@@ -531,23 +533,26 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             self.st = st;
             self.rk4_update(state, s, w, next);
         }
-        // springs: s = s0 + h/6 sum(w v_t)
+        // springs: s = s0 + h/6 sum(w v_t), where a spring or its sum is
+        // nonzero (a zero spring keeps its bits), as a select: whether a
+        // candidate pair touches is close to a coin toss
         let t0 = Instant::now();
+        let advance = |p: &mut DVec3, r: &Rk4Hist| {
+            let moved = *p + (h / 6.0) * r.vt_acc;
+            let on = (r.vt_acc != DVec3::ZERO) | (*p != DVec3::ZERO);
+            let m = 0u64.wrapping_sub(on as u64);
+            let pick = |a: f64, b: f64| f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m));
+            *p = DVec3::new(pick(moved.x, p.x), pick(moved.y, p.y), pick(moved.z, p.z));
+        };
         state
             .contacts
             .springs
             .par_iter_mut()
             .zip(self.rk_pairs.par_iter())
             .with_min_len(2048)
-            .for_each(|(p, r)| {
-                if r.vt_acc != DVec3::ZERO || *p != DVec3::ZERO {
-                    *p += (h / 6.0) * r.vt_acc;
-                }
-            });
+            .for_each(|(p, r)| advance(p, r));
         for (s, r) in state.contacts.wall.iter_mut().zip(self.rk_wall.iter()) {
-            if r.vt_acc != DVec3::ZERO || *s != DVec3::ZERO {
-                *s += (h / 6.0) * r.vt_acc;
-            }
+            advance(s, r);
         }
         self.times.add(Stage::Integrate, t0.elapsed());
         stats
