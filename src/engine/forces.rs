@@ -40,9 +40,9 @@ pub(crate) enum SpringMode {
     Rk4Stage(f64, f64),
 }
 
-/// Force on i and the tangential force's lever (`F_t x n`, to be scaled by
-/// each radius) of one pair (`repr(C)`: the AVX-512 kernel writes the six
-/// values by offset).
+/// Force on i (N) and the tangential force's lever (`F_t x n`, N, to be
+/// scaled by each radius, m) of one touching pair: one slot of the pair
+/// kernel's output buffer.
 #[derive(Clone, Copy, Default)]
 #[repr(C)]
 pub(crate) struct PairOut {
