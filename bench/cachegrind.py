@@ -15,6 +15,11 @@ at 108 000 grains are the lines that stream from DRAM.
   bench/cachegrind.py [--steps S] [--grains N] [--ll SIZE,ASSOC,LINE]
                       [--kernel avx2] BIN... -- BENCH-OPTIONS
 
+The bench options must name one integrator and one fluid setting (the
+bench's defaults run several, whose counts would be summed). Binaries are
+taken relative to the current directory, a relative --bed relative to the
+repository root (where the bench runs).
+
 Example (the bench bed, Verlet, fluid off, two builds side by side):
   bench/cachegrind.py --steps 50 old/bedload target/release/bedload -- \
       --integrators verlet --fluid off
@@ -41,6 +46,8 @@ def totals(binary, steps, args, ll, kernel):
            "--reps", "1", "--steps", str(steps)] + args
     env = dict(os.environ, BEDLOAD_KERNEL=kernel)
     r = subprocess.run(cmd, env=env, capture_output=True, text=True, cwd=ROOT)
+    if r.returncode != 0:
+        sys.exit(f"{binary}: bedload bench failed (exit {r.returncode}):\n{r.stderr[-2000:]}")
     out = {}
     for name, pat in COUNTS:
         m = re.search(pat, r.stderr)
@@ -64,14 +71,30 @@ def main():
     p.add_argument("bins", nargs="+")
     o = p.parse_args(argv[:k])
     args = argv[k + 1:]
+    # one configuration per run, so that the counts divide by one S N
+    for a in args:
+        if a.split("=")[0] in ("--threads", "--reps", "--steps"):
+            sys.exit(f"{a}: set by this script (one thread, one repetition, --steps here)")
+    for flag in ("--integrators", "--fluid"):
+        v = [args[i + 1] for i, a in enumerate(args[:-1]) if a == flag]
+        v += [a.split("=", 1)[1] for a in args if a.startswith(flag + "=")]
+        if len(v) != 1 or "," in v[0]:
+            sys.exit(f"give exactly one {flag} value (the bench's default runs several)")
+    bins = [os.path.abspath(b) for b in o.bins]
     n = o.grains
     if n is None:
-        bed = args[args.index("--bed") + 1] if "--bed" in args else "bench/bed-3000.csv"
+        bed = "bench/bed-3000.csv"
+        for i, a in enumerate(args):
+            if a == "--bed" and i + 1 < len(args):
+                bed = args[i + 1]
+            elif a.startswith("--bed="):
+                bed = a.split("=", 1)[1]
         with open(os.path.join(ROOT, bed)) as f:
             n = sum(1 for _ in f) - 1
     print(f"per particle-step (N = {n}, {o.steps} and {2 * o.steps} steps, LL {o.ll}, "
-          f"kernel {o.kernel}): " + ", ".join(c[0] for c in COUNTS))
-    for b in o.bins:
+          f"BEDLOAD_KERNEL={o.kernel}, which falls back to the default path where the CPU "
+          f"lacks it): " + ", ".join(c[0] for c in COUNTS))
+    for b in bins:
         a, c = totals(b, o.steps, args, o.ll, o.kernel), totals(b, 2 * o.steps, args, o.ll, o.kernel)
         vals = "  ".join(f"{(c[x] - a[x]) / (o.steps * n):9.2f}" for x, _ in COUNTS)
         print(f"  {vals}  {b}")

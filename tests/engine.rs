@@ -83,7 +83,12 @@ fn run_in_pool(threads: usize, integ: IntegratorKind) -> bedload::State {
 /// A bed of falling, colliding grains, then the fluid on, on `threads`
 /// threads with the pair kernel `path`; `steps` steps of falling.
 fn run_on(threads: usize, integ: IntegratorKind, path: KernelPath, steps: usize) -> bedload::State {
-    let cfg = small_bed_config(integ);
+    run_cfg(&small_bed_config(integ), threads, path, steps)
+}
+
+/// [`run_on`] with the configuration `cfg`.
+fn run_cfg(cfg: &Config, threads: usize, path: KernelPath, steps: usize) -> bedload::State {
+    let cfg = cfg.clone();
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -206,6 +211,36 @@ fn every_kernel_path_gives_the_same_bits() {
             assert!(
                 bits(&s) == bits(&reference),
                 "{integ:?}: the {} kernel differs from the scalar one",
+                path.name()
+            );
+        }
+    }
+}
+
+#[test]
+fn every_kernel_path_gives_the_same_bits_with_rolling_resistance() {
+    // the rolling stage reads each touching pair's normal force from the
+    // kernel's output slots: the same state on every path, both integrators
+    let bits = |s: &bedload::State| postcard::to_allocvec(s).unwrap();
+    for integ in [IntegratorKind::Verlet, IntegratorKind::Rk4] {
+        let mut cfg = small_bed_config(integ);
+        cfg.contact.rolling_friction = 0.1;
+        let reference = run_cfg(&cfg, 1, KernelPath::Scalar, 8000);
+        // the rolling resistance acts (the run differs from one without)
+        let without = run_cfg(&small_bed_config(integ), 1, KernelPath::Scalar, 8000);
+        assert!(reference.contacts.nonzero_pairs().len() > 10);
+        assert!(
+            bits(&reference) != bits(&without),
+            "{integ:?}: rolling changed nothing"
+        );
+        for path in KernelPath::ALL {
+            if path == KernelPath::Scalar || !path.available() {
+                continue;
+            }
+            let s = run_cfg(&cfg, 2, path, 8000);
+            assert!(
+                bits(&s) == bits(&reference),
+                "{integ:?}, rolling: the {} kernel differs from the scalar one",
                 path.name()
             );
         }

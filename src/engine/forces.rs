@@ -336,7 +336,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             });
     }
 
-    /// Pair forces into the per-pair buffer; returns (touching, largest overlap).
+    /// Pair forces into the output slots; returns (touching, largest overlap).
     fn pair_stage(
         &mut self,
         k: &Kinematics,
@@ -344,6 +344,17 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         mode: SpringMode,
     ) -> (usize, f64) {
         let red = |a: (usize, f64), b: (usize, f64)| (a.0 + b.0, a.1.max(b.1));
+        // every pair has its coefficients, spring, slot and output (the
+        // zips below would stop at the shortest)
+        let np = self.nl.pairs.len();
+        assert!(
+            self.nl.coeffs.len() == np
+                && springs.len() == np
+                && self.slot.len() == np
+                && self.out.len() == np + 1
+                && (matches!(mode, SpringMode::Verlet(_)) || self.rk_pairs.len() == np),
+            "pair buffers out of step with the neighbour list"
+        );
         if let (Some((mu, no_attraction)), true) =
             (self.contact.paper_law(), self.kernel != KernelPath::Scalar)
         {

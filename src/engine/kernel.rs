@@ -5,8 +5,9 @@
 //! time as lane arrays (`[f64; L]`) that the compiler maps onto SIMD
 //! registers, with branches (touching or not, the no-attraction clamp, the
 //! Coulomb cap, the spring rotation's special cases) turned into per-lane
-//! selects. It is compiled three times, for AVX-512 (8 lanes), AVX2 (4) and
-//! the baseline (2 lanes, SSE2 on x86-64), from one source, and the path is
+//! selects. It is compiled three times, for AVX-512 (8-lane vectors), AVX2
+//! (4-lane vectors) and the baseline (2 lanes, SSE2 on x86-64), from one
+//! source, and the path is
 //! chosen at run time from the CPU's features ([`KernelPath`]).
 //!
 //! Each chunk runs in two passes: pass 1 tests every candidate's distance
@@ -38,11 +39,11 @@ use glam::DVec3;
 pub enum KernelPath {
     /// The scalar kernel of `engine::forces` (every contact law).
     Scalar,
-    /// 2 lanes, the baseline instruction set.
+    /// Batches of 2 pairs, the baseline instruction set.
     Portable,
-    /// 4 lanes, AVX2.
+    /// Batches of 16 pairs on 4-lane vectors, AVX2.
     Avx2,
-    /// 8 lanes, AVX-512F.
+    /// Batches of 16 pairs on 8-lane vectors, AVX-512F.
     Avx512,
 }
 

@@ -20,7 +20,7 @@ use rayon::prelude::*;
 /// One candidate pair of the Verlet list: 12 bytes, what the distance
 /// test of every candidate reads (the law's coefficients, which only the
 /// touching pairs need, are in [`NeighborList::coeffs`]).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(C)]
 pub struct Pair {
     /// First particle (i < j).
@@ -30,6 +30,17 @@ pub struct Pair {
     /// Periodic image of j: the shift added to j's position is
     /// `NeighborList::images[image]` ([`image_code`]).
     pub image: u32,
+}
+
+impl Default for Pair {
+    /// Particles 0 and 0 with no periodic shift.
+    fn default() -> Self {
+        Pair {
+            i: 0,
+            j: 0,
+            image: image_code(0, 0),
+        }
+    }
 }
 
 /// The code of the periodic image `(sx, sy)` (each -1, 0 or 1: j's
