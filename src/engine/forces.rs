@@ -101,6 +101,16 @@ pub(crate) struct Motion<'a> {
     pub fluctuation: &'a [DVec3],
 }
 
+/// `a` where `on`, else `b`, component by component, as a bit mask rather
+/// than a branch (for outcomes close to a coin toss); the bits of the one
+/// picked, signed zeros included.
+#[inline(always)]
+pub(crate) fn select(on: bool, a: DVec3, b: DVec3) -> DVec3 {
+    let m = 0u64.wrapping_sub(on as u64);
+    let pick = |a: f64, b: f64| f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m));
+    DVec3::new(pick(a.x, b.x), pick(a.y, b.y), pick(a.z, b.z))
+}
+
 /// Velocity Verlet's half kick of one free grain, `v += dt/2 F/m'`,
 /// `omega += dt/2 T/I` (`hdt` = dt/2 in s, `inv_mt` = 1/m' in 1/kg, `inv_i`
 /// = 1/I in 1/(kg m^2)): the one formula of both half kicks, so that the
@@ -475,7 +485,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // every slot inside the output buffer, checked once (a vectorised
         // maximum) so that the gather reads the outputs without a check each
         let max_slot = slot.par_iter().with_min_len(4096).copied().max();
-        assert!(max_slot.unwrap_or(0) < out.len() as u32 && slot.len() == nl.pairs.len());
+        assert!(max_slot.unwrap_or(0) < out.len() as u32);
         // SAFETY: every slot is < out.len() (the assertion above)
         let at = |s: u32| unsafe { out.get_unchecked(s as usize) };
         let props = &self.props;

@@ -199,13 +199,12 @@ fn pass1_blocks<const L: usize>(
     assert!(!rk || c.hist.len() == n);
     let clears_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
     let clears_acc = matches!(mode, SpringMode::Rk4First);
-    // `v` if `keep` is all ones, +0 if it is zero (the bits of DVec3::ZERO)
-    let mask = |v: DVec3, keep: u64| {
-        DVec3::new(
-            f64::from_bits(v.x.to_bits() & keep),
-            f64::from_bits(v.y.to_bits() & keep),
-            f64::from_bits(v.z.to_bits() & keep),
-        )
+    // `v` if the pair touches, +0 if not (the bits of DVec3::ZERO): the
+    // mask of `forces::select` with nothing to pick on the other side
+    let mask = |v: DVec3, t: bool| {
+        let keep = 0u64.wrapping_sub(t as u64);
+        let and = |x: f64| f64::from_bits(x.to_bits() & keep);
+        DVec3::new(and(v.x), and(v.y), and(v.z))
     };
     let mut nh = 0;
     let mut k = 0;
@@ -228,14 +227,13 @@ fn pass1_blocks<const L: usize>(
             c.hist[k..k + L].fill(Rk4Hist::default());
         }
         for (l, &t) in touch.iter().enumerate() {
-            let keep = 0u64.wrapping_sub(t as u64);
             if clears_spring {
                 let s = &mut c.springs[k + l];
-                *s = mask(*s, keep);
+                *s = mask(*s, t);
             }
             if rk && !clears_acc {
                 let h = &mut c.hist[k + l];
-                h.vt_prev = mask(h.vt_prev, keep);
+                h.vt_prev = mask(h.vt_prev, t);
             }
         }
         k += L;
@@ -318,7 +316,7 @@ impl<const L: usize> Batch<L> {
         // length of each particle array.
         let at = |a: &[DVec3], i: usize| unsafe { *a.get_unchecked(i) };
         for l in 0..L {
-            let sh = c.images[(pair(l).image as usize) & (IMAGES - 1)];
+            let sh = pair(l).shift(c.images);
             let (pi, pj) = (at(p.pos, ti[l]), at(p.pos, tj[l]));
             self.d[0][l] = pi.x - (pj.x + sh.x);
             self.d[1][l] = pi.y - (pj.y + sh.y);
@@ -527,7 +525,7 @@ fn touches(p: &Kinematics, images: &[DVec3; IMAGES], pr: &Pair) -> bool {
             *p.radius.get_unchecked(j),
         )
     };
-    let d = xi - (xj + images[(pr.image as usize) & (IMAGES - 1)]);
+    let d = xi - (xj + pr.shift(images));
     let rs = ri + rj;
     d.length_squared() < rs * rs
 }

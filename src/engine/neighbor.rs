@@ -32,6 +32,15 @@ pub struct Pair {
     pub image: u32,
 }
 
+impl Pair {
+    /// The periodic shift added to j's position, m, from the image table
+    /// `images` ([`image_table`]; no bounds check: the code is masked).
+    #[inline(always)]
+    pub fn shift(&self, images: &[DVec3; IMAGES]) -> DVec3 {
+        images[(self.image as usize) & (IMAGES - 1)]
+    }
+}
+
 impl Default for Pair {
     /// Particles 0 and 0 with no periodic shift.
     fn default() -> Self {
@@ -155,7 +164,7 @@ impl NeighborList {
     /// The periodic shift added to j's position in pair `p`, m.
     #[inline(always)]
     pub fn shift(&self, p: &Pair) -> DVec3 {
-        self.images[(p.image as usize) & (IMAGES - 1)]
+        p.shift(&self.images)
     }
 
     /// True when some particle moved more than half the skin since the last build.

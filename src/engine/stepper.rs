@@ -20,7 +20,7 @@
 
 use crate::config::{Config, IntegratorKind};
 use crate::engine::fluid::{FluidForcing, LogLawFlow};
-use crate::engine::forces::{half_kick, Motion, PairOut, Rk4Hist, SpringMode};
+use crate::engine::forces::{half_kick, select, Motion, PairOut, Rk4Hist, SpringMode};
 use crate::engine::forcing::{Forcing, ParticleConstants};
 use crate::engine::kernel::KernelPath;
 use crate::engine::neighbor::{Geometry, NeighborList};
@@ -538,11 +538,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // candidate pair touches is close to a coin toss
         let t0 = Instant::now();
         let advance = |p: &mut DVec3, r: &Rk4Hist| {
-            let moved = *p + (h / 6.0) * r.vt_acc;
             let on = (r.vt_acc != DVec3::ZERO) | (*p != DVec3::ZERO);
-            let m = 0u64.wrapping_sub(on as u64);
-            let pick = |a: f64, b: f64| f64::from_bits((a.to_bits() & m) | (b.to_bits() & !m));
-            *p = DVec3::new(pick(moved.x, p.x), pick(moved.y, p.y), pick(moved.z, p.z));
+            *p = select(on, *p + (h / 6.0) * r.vt_acc, *p);
         };
         state
             .contacts
