@@ -371,6 +371,11 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             const CHUNK: usize = kernel::MAX_CHUNK;
             let (path, law) = (self.kernel, HmParams { mu, no_attraction });
             let images = &self.nl.images;
+            let images4 = kernel::P4::images(images);
+            if matches!(path, KernelPath::Avx2 | KernelPath::Avx512) {
+                self.packed.fill(k);
+            }
+            let packed = &self.packed;
             // out[0] is the slot of zeros; chunk c's outputs start at 1 + c CHUNK
             let chunks = self
                 .nl
@@ -386,6 +391,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     pairs,
                     coeffs,
                     images,
+                    packed,
+                    images4: &images4,
                     springs,
                     out,
                     slot,

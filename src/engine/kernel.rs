@@ -11,12 +11,26 @@
 //! chosen at run time from the CPU's features ([`KernelPath`]).
 //!
 //! Each chunk runs in two passes: pass 1 tests every candidate's distance
-//! and ends the contacts that do not touch, `L` candidates at a time and
-//! without a branch on the outcome ([`pass1_blocks`]); pass 2 evaluates the
-//! touching pairs, `L` at a time. Pass 1 reads only what the test needs: a
-//! 12-byte [`Pair`] (the two indices and the code of j's periodic image),
-//! two positions and two radii; the law's coefficients live in a second
-//! array that only pass 2, for the touching pairs, reads.
+//! and ends the contacts that do not touch, without a branch on the
+//! outcome; pass 2 evaluates the touching pairs, `L` at a time. Pass 1
+//! reads only what the test needs: a 12-byte [`Pair`] (the two indices and
+//! the code of j's periodic image), two positions and two radii; the law's
+//! coefficients live in a second array that only pass 2, for the touching
+//! pairs, reads.
+//!
+//! On AVX2 (and AVX-512) the data movement around the law is written with
+//! `std::arch` intrinsics: pass 1 ([`pass1_avx2`]) tests 4 candidates at a
+//! time from each grain's position and radius packed into one 32-byte
+//! record ([`Packed`], copied at each evaluation), and turns the 4-bit
+//! outcome into the hit list and the output slots through small tables and
+//! into the springs' clearing masks by permutes; pass 2 loads each lane's
+//! inputs as 256-bit vectors and transposes them into the lane arrays
+//! ([`Batch::load_packed`]), and writes full batches' outputs back the same
+//! way ([`Batch::store_out`]). These only move bits (loads, stores,
+//! shuffles, bit masks) or perform the scalar kernel's own additions and
+//! subtractions in its order; the law itself ([`Batch::compute`]) is the
+//! same source on every path. The other paths run [`pass1_blocks`] and
+//! [`Batch::load`], the same steps written as plain loops.
 //!
 //! **The same bits on every path.** Every lane performs the IEEE operations
 //! of the scalar kernel (`engine::forces`, written with glam) in the same
@@ -33,6 +47,44 @@ use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
 use crate::engine::neighbor::{Pair, IMAGES};
 use crate::laws::contact::PairCoeffs;
 use glam::DVec3;
+use rayon::prelude::*;
+
+/// A grain's position (m) and radius (m) in one 32-byte aligned record,
+/// `[x, y, z, r]`, its velocity (m/s) or spin (rad/s) as `[x, y, z, 0]`,
+/// or a periodic image's shift `[sx, sy, sz, 0]` (m): what the AVX2 path
+/// loads with one instruction per grain.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(32))]
+pub(crate) struct P4(pub [f64; 4]);
+
+impl P4 {
+    /// The shifts of the periodic images, with a zero fourth component.
+    pub(crate) fn images(images: &[DVec3; IMAGES]) -> [P4; IMAGES] {
+        images.map(|s| P4([s.x, s.y, s.z, 0.0]))
+    }
+}
+
+/// The grains' positions and radii as [`P4`] records, copied at each force
+/// evaluation (a scratch of the stepper, 32 bytes per grain).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Packed {
+    /// Position and radius.
+    pub pos: Vec<P4>,
+}
+
+impl Packed {
+    /// Copy the grains' positions and radii.
+    pub(crate) fn fill(&mut self, k: &Kinematics) {
+        let n = k.pos.len();
+        assert!(k.radius.len() == n);
+        self.pos.resize(n, P4::default());
+        self.pos
+            .par_iter_mut()
+            .zip(k.pos.par_iter().zip(k.radius.par_iter()))
+            .with_min_len(4096)
+            .for_each(|(o, (x, &r))| *o = P4([x.x, x.y, x.z, r]));
+    }
+}
 
 /// Which compiled version of the vectorised pair kernel runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -77,7 +129,10 @@ impl KernelPath {
             #[cfg(target_arch = "x86_64")]
             KernelPath::Avx2 => std::arch::is_x86_feature_detected!("avx2"),
             #[cfg(target_arch = "x86_64")]
-            KernelPath::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+            KernelPath::Avx512 => {
+                std::arch::is_x86_feature_detected!("avx512f")
+                    && std::arch::is_x86_feature_detected!("avx2")
+            }
             #[cfg(not(target_arch = "x86_64"))]
             _ => false,
         }
@@ -131,6 +186,10 @@ pub(crate) struct Chunk<'a> {
     pub coeffs: &'a [PairCoeffs],
     /// The shifts of the periodic images (`NeighborList::images`), m.
     pub images: &'a [DVec3; IMAGES],
+    /// The grains' state as [`P4`] records (read by the AVX2 path).
+    pub packed: &'a Packed,
+    /// `images` as [`P4`] records ([`P4::images`]).
+    pub images4: &'a [P4; IMAGES],
     pub springs: &'a mut [DVec3],
     /// The chunk's part of the output buffer: the touching pairs' outputs,
     /// in the order of pass 1's hits (as long as `pairs`).
@@ -165,15 +224,187 @@ pub(crate) fn pairs_hertz_mindlin(
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f")]
-unsafe fn run_avx512(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
-    run_lanes::<PASS1_BLOCK, AVX512_BATCH>(law, p, c, mode)
+#[target_feature(enable = "avx512f,avx2")]
+unsafe fn run_avx512(
+    law: HmParams,
+    p: &Kinematics,
+    mut c: Chunk,
+    mode: SpringMode,
+) -> (usize, f64) {
+    let mut hits = [0u16; MAX_CHUNK];
+    // SAFETY: the caller checked that the CPU has AVX2 and AVX-512F; pass 1
+    // and pass 2's loads and stores are the AVX2 path's, its law on 8 lanes
+    let nh = unsafe { pass1_avx2(p, &mut c, mode, &mut hits) };
+    run_lanes_touching::<AVX512_BATCH, true>(law, p, c, mode, &hits[..nh])
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn run_avx2(law: HmParams, p: &Kinematics, c: Chunk, mode: SpringMode) -> (usize, f64) {
-    run_lanes::<PASS1_BLOCK, AVX2_BATCH>(law, p, c, mode)
+unsafe fn run_avx2(law: HmParams, p: &Kinematics, mut c: Chunk, mode: SpringMode) -> (usize, f64) {
+    let mut hits = [0u16; MAX_CHUNK];
+    // SAFETY: the caller checked that the CPU has AVX2
+    let nh = unsafe { pass1_avx2(p, &mut c, mode, &mut hits) };
+    run_lanes_touching::<AVX2_BATCH, true>(law, p, c, mode, &hits[..nh])
+}
+
+/// Prefix counts of the set bits of a 4-bit mask, lane by lane (the
+/// number of set bits below each lane), and the lanes' masks.
+const fn prefix_tables() -> ([[u32; 4]; 16], [[u32; 4]; 16], [u64; 16]) {
+    let mut pre = [[0u32; 4]; 16];
+    let mut lanes = [[0u32; 4]; 16];
+    // the positions of the set bits, in order, as four 16-bit fields
+    let mut compress = [0u64; 16];
+    let mut m = 0;
+    while m < 16 {
+        let (mut n, mut l) = (0u32, 0);
+        while l < 4 {
+            pre[m][l] = n;
+            if m & (1 << l) != 0 {
+                lanes[m][l] = u32::MAX;
+                compress[m] |= (l as u64) << (16 * n);
+                n += 1;
+            }
+            l += 1;
+        }
+        m += 1;
+    }
+    (pre, lanes, compress)
+}
+const TABLES: ([[u32; 4]; 16], [[u32; 4]; 16], [u64; 16]) = prefix_tables();
+
+/// Rows `[a, b, c, d]` of four 4-vectors into their columns.
+///
+/// # Safety
+/// The CPU has AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn transpose4(v: [std::arch::x86_64::__m256d; 4]) -> [std::arch::x86_64::__m256d; 4] {
+    use std::arch::x86_64::*;
+    let t0 = _mm256_unpacklo_pd(v[0], v[1]);
+    let t1 = _mm256_unpackhi_pd(v[0], v[1]);
+    let t2 = _mm256_unpacklo_pd(v[2], v[3]);
+    let t3 = _mm256_unpackhi_pd(v[2], v[3]);
+    [
+        _mm256_permute2f128_pd::<0x20>(t0, t2),
+        _mm256_permute2f128_pd::<0x20>(t1, t3),
+        _mm256_permute2f128_pd::<0x31>(t0, t2),
+        _mm256_permute2f128_pd::<0x31>(t1, t3),
+    ]
+}
+
+/// Pass 1 on AVX2, 4 candidates at a time: the distance test of
+/// [`touches`] with its operations and grouping (each grain's position and
+/// radius loaded as one [`P4`]; `d = x_i - (x_j + s)`, `(d_x^2 + d_y^2) +
+/// d_z^2 < (r_i + r_j)^2` on four candidates at once after a 4 x 4
+/// transpose), then what [`pass1_blocks`] does with the outcomes, from a
+/// 4-bit mask: the hit list and the slots from tables of prefix counts,
+/// the springs of the pairs apart cleared with a bit mask.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn pass1_avx2(
+    p: &Kinematics,
+    c: &mut Chunk,
+    mode: SpringMode,
+    hits: &mut [u16; MAX_CHUNK],
+) -> usize {
+    use std::arch::x86_64::*;
+    let n = c.pairs.len();
+    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n && c.slot.len() == n);
+    let rk = !matches!(mode, SpringMode::Verlet(_));
+    assert!(!rk || c.hist.len() == n);
+    let clears_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
+    let clears_acc = matches!(mode, SpringMode::Rk4First);
+    let np = c.packed.pos.len();
+    assert!(np == p.pos.len());
+    let grain = c.packed.pos.as_ptr() as *const f64;
+    let image = c.images4.as_ptr() as *const f64;
+    let (pre, lanes, compress) = &TABLES;
+    let mut nh = 0usize;
+    let mut k = 0;
+    while k + 4 <= n {
+        let mut v = [_mm256_setzero_pd(); 4];
+        for (q, vq) in v.iter_mut().enumerate() {
+            let pr = c.pairs[k + q];
+            let (i, j) = (pr.i as usize, pr.j as usize);
+            assert!(i < np && j < np);
+            // SAFETY: i, j < np, the records are 32-byte aligned, the image
+            // code is masked into the table
+            let (a, b, s) = unsafe {
+                (
+                    _mm256_load_pd(grain.add(4 * i)),
+                    _mm256_load_pd(grain.add(4 * j)),
+                    _mm256_load_pd(image.add(4 * (pr.image as usize & (IMAGES - 1)))),
+                )
+            };
+            // [dx, dy, dz, r_i + r_j], squared
+            let d = _mm256_sub_pd(a, _mm256_add_pd(b, s));
+            let w = _mm256_blend_pd::<0b1000>(d, _mm256_add_pd(a, b));
+            *vq = _mm256_mul_pd(w, w);
+        }
+        // SAFETY: the CPU has AVX2 (this function's precondition)
+        let [x, y, z, rs2] = unsafe { transpose4(v) };
+        let r2 = _mm256_add_pd(_mm256_add_pd(x, y), z);
+        let touch = _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rs2);
+        let bits = _mm256_movemask_pd(touch) as usize;
+        // slots: base + nh + (hits below the lane), 0 for a pair apart
+        let slots = _mm_and_si128(
+            _mm_add_epi32(
+                _mm_set1_epi32((c.base + nh as u32) as i32),
+                // SAFETY: a table row is 16 bytes
+                unsafe { _mm_loadu_si128(pre[bits].as_ptr() as *const __m128i) },
+            ),
+            unsafe { _mm_loadu_si128(lanes[bits].as_ptr() as *const __m128i) },
+        );
+        let sl = &mut c.slot[k..k + 4];
+        // SAFETY: 4 slots (16 bytes) from k, checked by the slice above
+        unsafe { _mm_storeu_si128(sl.as_mut_ptr() as *mut __m128i, slots) };
+        // hits: the indices of the touching ones among k..k + 4, packed
+        // (nh <= k, so the four 16-bit entries from nh end by k + 4 <= n)
+        let idx = compress[bits].wrapping_add((k as u64).wrapping_mul(0x0001_0001_0001_0001));
+        let h = &mut hits[nh..nh + 4];
+        // SAFETY: four u16 entries, checked by the slice above
+        unsafe { std::ptr::write_unaligned(h.as_mut_ptr() as *mut u64, idx) };
+        nh += bits.count_ones() as usize;
+        if clears_spring {
+            // the touch mask of each of the 12 components of 4 springs
+            let m = _mm256_castpd_si256(touch);
+            let masks = [
+                _mm256_permute4x64_epi64::<0x40>(m),
+                _mm256_permute4x64_epi64::<0xA5>(m),
+                _mm256_permute4x64_epi64::<0xFE>(m),
+            ];
+            let sp = &mut c.springs[k..k + 4];
+            let f = sp.as_mut_ptr() as *mut f64;
+            for (t, mt) in masks.iter().enumerate() {
+                // SAFETY: 12 f64 (4 DVec3) from k, checked by the slice
+                unsafe {
+                    let q = f.add(4 * t);
+                    _mm256_storeu_pd(
+                        q,
+                        _mm256_and_pd(_mm256_loadu_pd(q), _mm256_castsi256_pd(*mt)),
+                    );
+                }
+            }
+        }
+        if rk {
+            if clears_acc {
+                c.hist[k..k + 4].fill(Rk4Hist::default());
+            } else {
+                for l in 0..4 {
+                    if bits & (1 << l) == 0 {
+                        c.hist[k + l].vt_prev = DVec3::ZERO;
+                    }
+                }
+            }
+        }
+        k += 4;
+    }
+    while k < n {
+        pass1_one(p, c, k, mode, hits, &mut nh);
+        k += 1;
+    }
+    nh
 }
 
 /// Pass 1 without a branch on the outcome, `L` candidates at a time: the
@@ -364,6 +595,152 @@ impl<const L: usize> Batch<L> {
         }
     }
 
+    /// [`Self::load`] on AVX2, four lanes at a time: each grain's position
+    /// and radius (one [`P4`] of [`Packed`]), velocity and spin, each pair's
+    /// coefficients and spring, loaded as 256-bit vectors and transposed
+    /// into the lanes. The same values: the copies, `d = x_i - (x_j + s)`
+    /// and `v_i - v_j` component by component.
+    ///
+    /// # Safety
+    /// The CPU has AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn load_packed(&mut self, idx: &[usize; L], c: &Chunk, p: &Kinematics, rk: bool) {
+        use std::arch::x86_64::*;
+        assert!(L.is_multiple_of(4));
+        let pk = c.packed;
+        let n = pk.pos.len();
+        let np = c.pairs.len();
+        let pair_ok = c.springs.len() == np && c.coeffs.len() == np && (!rk || c.hist.len() == np);
+        assert!(pair_ok && idx.iter().all(|&k| k < np));
+        let ok = p.vel.len() == n && p.omega.len() == n;
+        assert!(ok);
+        let (xp, vp, wp) = (
+            pk.pos.as_ptr() as *const f64,
+            p.vel.as_ptr() as *const f64,
+            p.omega.as_ptr() as *const f64,
+        );
+        // a DVec3 (3 f64) as [x, y, z, 0], read as 2 + 1
+        let ld3 = |a: *const f64| {
+            _mm256_insertf128_pd::<1>(
+                _mm256_castpd128_pd256(_mm_loadu_pd(a)),
+                _mm_load_sd(a.add(2)),
+            )
+        };
+        let img = c.images4.as_ptr() as *const f64;
+        for g in 0..L / 4 {
+            let z = _mm256_setzero_pd();
+            let (mut dr, mut vr, mut oi, mut oj, mut co, mut sp) =
+                ([z; 4], [z; 4], [z; 4], [z; 4], [z; 4], [z; 4]);
+            for q in 0..4 {
+                let k = idx[4 * g + q];
+                // SAFETY: k < np (checked above), the length of the pairs,
+                // coefficients and springs; i, j < n checked below; the
+                // records are 32-byte aligned; the image code is masked
+                // into the table; a spring is 3 f64, read as 2 + 1
+                unsafe {
+                    let pr = *c.pairs.get_unchecked(k);
+                    let (i, j) = (pr.i as usize, pr.j as usize);
+                    assert!(i < n && j < n);
+                    let a = _mm256_load_pd(xp.add(4 * i));
+                    let b = _mm256_load_pd(xp.add(4 * j));
+                    let s = _mm256_load_pd(img.add(4 * (pr.image as usize & (IMAGES - 1))));
+                    // [dx, dy, dz, r_i] and [vx, vy, vz, r_j]
+                    dr[q] = _mm256_blend_pd::<0b1000>(_mm256_sub_pd(a, _mm256_add_pd(b, s)), a);
+                    let vv = _mm256_sub_pd(ld3(vp.add(3 * i)), ld3(vp.add(3 * j)));
+                    vr[q] = _mm256_blend_pd::<0b1000>(vv, b);
+                    oi[q] = ld3(wp.add(3 * i));
+                    oj[q] = ld3(wp.add(3 * j));
+                    co[q] = _mm256_loadu_pd(c.coeffs.as_ptr().add(k) as *const f64);
+                    sp[q] = ld3(c.springs.as_ptr().add(k) as *const f64);
+                }
+            }
+            let o = 4 * g;
+            // SAFETY: o + 4 <= L, the length of every lane array
+            unsafe {
+                let st =
+                    |dst: &mut [f64; L], v: __m256d| _mm256_storeu_pd(dst.as_mut_ptr().add(o), v);
+                let [x, y, z, r] = transpose4(dr);
+                st(&mut self.d[0], x);
+                st(&mut self.d[1], y);
+                st(&mut self.d[2], z);
+                st(&mut self.ri, r);
+                let [x, y, z, r] = transpose4(vr);
+                st(&mut self.vij[0], x);
+                st(&mut self.vij[1], y);
+                st(&mut self.vij[2], z);
+                st(&mut self.rj, r);
+                let [x, y, z, _] = transpose4(oi);
+                st(&mut self.oi[0], x);
+                st(&mut self.oi[1], y);
+                st(&mut self.oi[2], z);
+                let [x, y, z, _] = transpose4(oj);
+                st(&mut self.oj[0], x);
+                st(&mut self.oj[1], y);
+                st(&mut self.oj[2], z);
+                let [kn, kt, en, et] = transpose4(co);
+                st(&mut self.kn, kn);
+                st(&mut self.kt, kt);
+                st(&mut self.en, en);
+                st(&mut self.et, et);
+                let [x, y, z, _] = transpose4(sp);
+                st(&mut self.spring[0], x);
+                st(&mut self.spring[1], y);
+                st(&mut self.spring[2], z);
+            }
+        }
+        if rk {
+            for (l, &k) in idx.iter().enumerate() {
+                // SAFETY: as above (the history has the pairs' length)
+                let q = unsafe { c.hist.get_unchecked(k) }.vt_prev;
+                self.prev[0][l] = q.x;
+                self.prev[1][l] = q.y;
+                self.prev[2][l] = q.z;
+            }
+        }
+    }
+
+    /// Every lane's force and lever into `out` (one [`PairOut`] per lane),
+    /// four lanes at a time: the lane arrays transposed back into records.
+    ///
+    /// # Safety
+    /// The CPU has AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    unsafe fn store_out(&self, out: &mut [PairOut]) {
+        use std::arch::x86_64::*;
+        assert!(L.is_multiple_of(4) && out.len() == L);
+        let o = out.as_mut_ptr() as *mut f64;
+        for g in 0..L / 4 {
+            // SAFETY: lanes 4g..4g + 4 of each array (4g + 4 <= L), and the
+            // records 4g..4g + 4 of `out` (L records, 6 f64 each)
+            unsafe {
+                let ld = |a: &[f64; L]| _mm256_loadu_pd(a.as_ptr().add(4 * g));
+                // rows [fx, fy, fz, cx] and [cy, cz] of the four lanes
+                let [r0, r1, r2, r3] = transpose4([
+                    ld(&self.force[0]),
+                    ld(&self.force[1]),
+                    ld(&self.force[2]),
+                    ld(&self.lever[0]),
+                ]);
+                let (cy, cz) = (ld(&self.lever[1]), ld(&self.lever[2]));
+                let lo = _mm256_unpacklo_pd(cy, cz); // lanes 0 and 2
+                let hi = _mm256_unpackhi_pd(cy, cz); // lanes 1 and 3
+                let q = o.add(24 * g);
+                _mm256_storeu_pd(q, r0);
+                _mm_storeu_pd(q.add(4), _mm256_castpd256_pd128(lo));
+                _mm256_storeu_pd(q.add(6), r1);
+                _mm_storeu_pd(q.add(10), _mm256_castpd256_pd128(hi));
+                _mm256_storeu_pd(q.add(12), r2);
+                _mm_storeu_pd(q.add(16), _mm256_extractf128_pd::<1>(lo));
+                _mm256_storeu_pd(q.add(18), r3);
+                _mm_storeu_pd(q.add(22), _mm256_extractf128_pd::<1>(hi));
+            }
+        }
+    }
+
     /// The contact of every lane: the operations of the scalar kernel, in
     /// its order, with its branches as selects.
     #[inline(always)]
@@ -486,7 +863,7 @@ fn run_lanes<const B: usize, const L: usize>(
 ) -> (usize, f64) {
     let mut hits = [0u16; MAX_CHUNK];
     let nh = pass1_blocks::<B>(p, &mut c, mode, &mut hits);
-    run_lanes_touching::<L>(law, p, c, mode, &hits[..nh])
+    run_lanes_touching::<L, false>(law, p, c, mode, &hits[..nh])
 }
 
 /// Pass 1 for pair `k` of the chunk: whether it touches (then its index is
@@ -545,7 +922,7 @@ fn end_contact(c: &mut Chunk, k: usize, mode: SpringMode) {
 
 /// Pass 2 of a chunk: the touching pairs `hits`, `L` at a time.
 #[inline(always)]
-fn run_lanes_touching<const L: usize>(
+fn run_lanes_touching<const L: usize, const PACKED: bool>(
     law: HmParams,
     p: &Kinematics,
     c: Chunk,
@@ -565,8 +942,25 @@ fn run_lanes_touching<const L: usize>(
         for (l, k) in idx.iter_mut().enumerate() {
             *k = hits[start + l.min(m - 1)] as usize;
         }
+        #[cfg(target_arch = "x86_64")]
+        if PACKED {
+            // SAFETY: PACKED only where the CPU has AVX2 (run_avx2, run_avx512)
+            unsafe { b.load_packed(&idx, &c, p, rk) };
+        } else {
+            b.load(&idx, &c, p, rk);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
         b.load(&idx, &c, p, rk);
         b.compute(law, mode);
+        // a full batch's outputs written four lanes at a time (AVX2)
+        #[cfg(target_arch = "x86_64")]
+        let stored = PACKED && m == L && {
+            // SAFETY: as for the loads
+            unsafe { b.store_out(&mut c.out[start..start + L]) };
+            true
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let stored = false;
         for (l, &k) in idx.iter().enumerate().take(m) {
             max_overlap = max_overlap.max(b.delta[l]);
             if let SpringMode::Verlet(_) | SpringMode::Rk4First = mode {
@@ -575,10 +969,12 @@ fn run_lanes_touching<const L: usize>(
             if rk {
                 c.hist[k].record(mode, Batch::v(&b.vt, l));
             }
-            c.out[start + l] = PairOut {
-                f: Batch::v(&b.force, l),
-                c: Batch::v(&b.lever, l),
-            };
+            if !stored {
+                c.out[start + l] = PairOut {
+                    f: Batch::v(&b.force, l),
+                    c: Batch::v(&b.lever, l),
+                };
+            }
         }
         start += L;
     }

@@ -61,6 +61,9 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     pub(crate) out: Vec<PairOut>,
     /// Where pair k's output is in `out` (0 while it does not touch).
     pub(crate) slot: Vec<u32>,
+    /// The grains' state as 32-byte records, copied at each force
+    /// evaluation for the AVX2 path (`kernel::Packed`).
+    pub(crate) packed: crate::engine::kernel::Packed,
     pub(crate) rk_pairs: Vec<Rk4Hist>,
     pub(crate) rk_wall: Vec<Rk4Hist>,
     pub(crate) fluid_f: Vec<DVec3>,
@@ -197,6 +200,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             nl: NeighborList::default(),
             out: vec![PairOut::default()],
             slot: Vec::new(),
+            packed: Default::default(),
             rk_pairs: Vec::new(),
             rk_wall: vec![Rk4Hist::default(); n],
             fluid_f: vec![DVec3::ZERO; n],

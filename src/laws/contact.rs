@@ -86,6 +86,7 @@ impl Material {
 /// Precomputed stiffness and damping of one contact (per pair, computed at
 /// neighbour-list rebuild because they depend only on radii and masses).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C)]
 pub struct PairCoeffs {
     /// k_n, N/m^1.5.
     pub kn: f64,
