@@ -23,7 +23,9 @@
 #
 # Environment: STEPS (2000), WARMUP (200), ROUNDS (5), BED (bench/bed-3000.csv),
 # OUT (target/lammps-compare), BIN (a bedload binary; default: this tree's
-# release build).
+# release build), OTHER (a second bedload binary, e.g. an older build, run in
+# every round before BIN: its rate, its ratio to LAMMPS and the median of the
+# rounds' BIN / OTHER ratios are printed too; the agreement check is BIN's).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 STEPS=${STEPS:-2000}
@@ -78,8 +80,8 @@ PY
 "$BIN" export lammps-data "$BED" --density "$RHO" --lx "$LX" --ly "$LY" --zhi 0.3 --out "$OUT/bed.data" > /dev/null
 N=$(($(wc -l < "$BED") - 1))
 
-run_bedload() {
-  "$BIN" bench --bed "$BED" --threads 1 --integrators verlet --fluid off \
+run_bedload() { # [binary]
+  "${1:-$BIN}" bench --bed "$BED" --threads 1 --integrators verlet --fluid off \
     --steps "$STEPS" --reps 1 --warmup "$WARMUP" --final-state "$OUT/bedload-final.csv" 2> /dev/null \
     | awk '$1 == "verlet" { print $4 }'
 }
@@ -95,17 +97,26 @@ run_lammps() {
 
 echo "bed $BED: $N grains; dt = $DT s; skin = $SKIN m; $WARMUP + $STEPS steps; $ROUNDS rounds alternating; one core each"
 echo "LAMMPS: $(lmp -h | sed -n "s/^Large-scale Atomic.*Simulator - //p" | head -1) (Debian $(dpkg-query -W -f "\${Version}" lammps 2>/dev/null || echo "?"))"
-b=(); l=()
+b=(); l=(); o=()
 for r in $(seq 1 "$ROUNDS"); do
+  if [ -n "${OTHER:-}" ]; then
+    o+=("$(run_bedload "$OTHER")")
+  fi
   b+=("$(run_bedload)")
   l+=("$(run_lammps)")
-  echo "  round $r: bedload ${b[-1]} p-steps/s, LAMMPS ${l[-1]} p-steps/s"
+  echo "  round $r: bedload ${b[-1]} p-steps/s, LAMMPS ${l[-1]} p-steps/s${OTHER:+, $OTHER ${o[-1]} p-steps/s}"
 done
-python3 - "${b[*]}" "${l[*]}" <<'PY'
+python3 - "${b[*]}" "${l[*]}" "${o[*]}" "${OTHER:-}" <<'PY'
 import sys, statistics as s
 b = [float(x) for x in sys.argv[1].split()]
 l = [float(x) for x in sys.argv[2].split()]
 mb, ml = s.median(b), s.median(l)
+if sys.argv[3]:
+    o = [float(x) for x in sys.argv[3].split()]
+    mo = s.median(o)
+    r = s.median([x / y for x, y in zip(b, o)])
+    print(f"median particle-steps/s of {sys.argv[4]}: {mo:.3e}, ratio to LAMMPS {mo / ml:.2f}; "
+          f"bedload / it, median of the rounds' ratios: {r:.3f}")
 print(f"median particle-steps/s: bedload {mb:.3e}, LAMMPS {ml:.3e}; ratio bedload / LAMMPS = {mb / ml:.2f}")
 PY
 echo "physical agreement after $WARMUP + $STEPS steps (last round):"
