@@ -488,7 +488,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
 
         // gather per particle: body, pairs (canonical order), wall, drag
         let nl = &self.nl;
-        let (out, slot) = (&self.out, &self.slot);
+        let (out, slot): (&[PairOut], &[u32]) = (&self.out, &self.slot);
         // every slot inside the output buffer, checked once (a vectorised
         // maximum) so that the gather reads the outputs without a check each
         let max_slot = slot.par_iter().with_min_len(4096).copied().max();
