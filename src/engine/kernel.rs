@@ -309,12 +309,12 @@ unsafe fn pass1_avx2(
     hits: &mut [u16; MAX_CHUNK],
 ) -> usize {
     use std::arch::x86_64::*;
-    let n = c.pairs.len();
-    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n && c.slot.len() == n);
-    let rk = !matches!(mode, SpringMode::Verlet(_));
-    assert!(!rk || c.hist.len() == n);
-    let clears_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
-    let clears_acc = matches!(mode, SpringMode::Rk4First);
+    let Pass1 {
+        n,
+        rk,
+        clears_spring,
+        clears_acc,
+    } = Pass1::of(c, mode);
     let np = c.packed.pos.len();
     assert!(np == p.pos.len());
     let grain = c.packed.pos.as_ptr() as *const f64;
@@ -407,6 +407,33 @@ unsafe fn pass1_avx2(
     nh
 }
 
+/// What pass 1 does in a chunk, its buffers' lengths checked.
+struct Pass1 {
+    /// Candidates in the chunk.
+    n: usize,
+    /// RK4 (the chunk has a history per pair).
+    rk: bool,
+    /// The springs of the pairs apart are cleared (Verlet, RK4's first stage).
+    clears_spring: bool,
+    /// Every pair's RK4 history starts (RK4's first stage).
+    clears_acc: bool,
+}
+
+impl Pass1 {
+    fn of(c: &Chunk, mode: SpringMode) -> Pass1 {
+        let n = c.pairs.len();
+        assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n && c.slot.len() == n);
+        let rk = !matches!(mode, SpringMode::Verlet(_));
+        assert!(!rk || c.hist.len() == n);
+        Pass1 {
+            n,
+            rk,
+            clears_spring: matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First),
+            clears_acc: matches!(mode, SpringMode::Rk4First),
+        }
+    }
+}
+
 /// Pass 1 without a branch on the outcome, `L` candidates at a time: the
 /// distance test ([`touches`]), then every candidate's index written to
 /// `hits` and the count advanced by its outcome, its output slot set
@@ -424,12 +451,12 @@ fn pass1_blocks<const L: usize>(
     mode: SpringMode,
     hits: &mut [u16; MAX_CHUNK],
 ) -> usize {
-    let n = c.pairs.len();
-    assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n && c.slot.len() == n);
-    let rk = !matches!(mode, SpringMode::Verlet(_));
-    assert!(!rk || c.hist.len() == n);
-    let clears_spring = matches!(mode, SpringMode::Verlet(_) | SpringMode::Rk4First);
-    let clears_acc = matches!(mode, SpringMode::Rk4First);
+    let Pass1 {
+        n,
+        rk,
+        clears_spring,
+        clears_acc,
+    } = Pass1::of(c, mode);
     // `v` if the pair touches, +0 if not (the bits of DVec3::ZERO): the
     // mask of `forces::select` with nothing to pick on the other side
     let mask = |v: DVec3, t: bool| {
@@ -585,13 +612,21 @@ impl<const L: usize> Batch<L> {
             self.spring[2][l] = s.z;
         }
         if rk {
-            for (l, &k) in idx.iter().enumerate() {
-                // SAFETY: as for the pairs (the history has their length)
-                let q = unsafe { c.hist.get_unchecked(k) }.vt_prev;
-                self.prev[0][l] = q.x;
-                self.prev[1][l] = q.y;
-                self.prev[2][l] = q.z;
-            }
+            self.load_prev(idx, c);
+        }
+    }
+
+    /// RK4: each lane's previous-stage tangential velocity.
+    #[inline(always)]
+    fn load_prev(&mut self, idx: &[usize; L], c: &Chunk) {
+        let np = c.pairs.len();
+        assert!(c.hist.len() == np && idx.iter().all(|&k| k < np));
+        for (l, &k) in idx.iter().enumerate() {
+            // SAFETY: k < np, the history's length (checked above)
+            let q = unsafe { c.hist.get_unchecked(k) }.vt_prev;
+            self.prev[0][l] = q.x;
+            self.prev[1][l] = q.y;
+            self.prev[2][l] = q.z;
         }
     }
 
@@ -691,13 +726,7 @@ impl<const L: usize> Batch<L> {
             }
         }
         if rk {
-            for (l, &k) in idx.iter().enumerate() {
-                // SAFETY: as above (the history has the pairs' length)
-                let q = unsafe { c.hist.get_unchecked(k) }.vt_prev;
-                self.prev[0][l] = q.x;
-                self.prev[1][l] = q.y;
-                self.prev[2][l] = q.z;
-            }
+            self.load_prev(idx, c);
         }
     }
 
