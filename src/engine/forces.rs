@@ -241,7 +241,10 @@ fn pair_kernel<C: ContactModel>(
     let (ri, rj) = (k.radius[i], k.radius[j]);
     let rs = ri + rj;
     let r2 = d.length_squared();
-    if r2 >= rs * rs {
+    // apart unless r2 < rs^2, so that a NaN distance counts as apart, as in
+    // the vectorised kernel's test
+    let touch = r2 < rs * rs;
+    if !touch {
         separated(spring, r, mode);
         *o = PairOut::default();
         return (0, 0.0);

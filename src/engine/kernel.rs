@@ -5,10 +5,10 @@
 //! time as lane arrays (`[f64; L]`) that the compiler maps onto SIMD
 //! registers, with branches (touching or not, the no-attraction clamp, the
 //! Coulomb cap, the spring rotation's special cases) turned into per-lane
-//! selects. It is compiled three times, for AVX-512 (8-lane vectors), AVX2
-//! (4-lane vectors) and the baseline (2 lanes, SSE2 on x86-64), from one
-//! source, and the path is
-//! chosen at run time from the CPU's features ([`KernelPath`]).
+//! selects. The law ([`Batch::compute`]) is compiled three times, for
+//! AVX-512 (8-lane vectors), AVX2 (4-lane vectors) and the baseline (2
+//! lanes, SSE2 on x86-64), from one source, and the path is chosen at run
+//! time from the CPU's features ([`KernelPath`]).
 //!
 //! Each chunk runs in two passes: pass 1 tests every candidate's distance
 //! and ends the contacts that do not touch, without a branch on the
@@ -42,6 +42,14 @@
 //! `tests/engine.rs` forces each path and compares the bits, and the golden
 //! hashes are those of every path (`BEDLOAD_KERNEL=scalar cargo test
 //! --release --test golden` passes as the default does).
+//!
+//! The one exception is a NaN's sign and payload: x86 takes a NaN result's
+//! bits from one of two NaN operands, and the compiler may order operands
+//! differently on different paths (a review's randomised test found NaNs
+//! of either sign from the AVX2 and the SSE2 builds of the same law). A
+//! NaN in a run is a blow-up, which the stepper stops with a diagnosis, so
+//! no output of a finished run depends on it; a NaN distance counts as
+//! apart on every path.
 
 use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
 use crate::engine::neighbor::{Pair, IMAGES};
@@ -50,9 +58,8 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 /// A grain's position (m) and radius (m) in one 32-byte aligned record,
-/// `[x, y, z, r]`, its velocity (m/s) or spin (rad/s) as `[x, y, z, 0]`,
-/// or a periodic image's shift `[sx, sy, sz, 0]` (m): what the AVX2 path
-/// loads with one instruction per grain.
+/// `[x, y, z, r]`, or a periodic image's shift `[sx, sy, sz, 0]` (m): what
+/// the AVX2 path loads with one instruction per grain.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 #[repr(C, align(32))]
 pub(crate) struct P4(pub [f64; 4]);
@@ -95,7 +102,9 @@ pub enum KernelPath {
     Portable,
     /// Batches of 16 pairs on 4-lane vectors, AVX2.
     Avx2,
-    /// Batches of 16 pairs on 8-lane vectors, AVX-512F.
+    /// Batches of 16 pairs on 8-lane vectors, AVX-512F (the law; pass 1
+    /// and pass 2's loads and stores are the AVX2 path's, so it needs AVX2
+    /// too).
     Avx512,
 }
 
@@ -116,7 +125,8 @@ impl KernelPath {
     /// kernel's CPU time against AVX2's 0.93-1.02x), and second on AMD's
     /// (Zen 4: 0.69x AVX2's speed; Zen 5: within the VM's noise of it).
     /// With the 12-byte record it is the shared lane code compiled for
-    /// AVX-512, not yet measured on a CPU that has AVX-512, so the path
+    /// AVX-512 (since the AVX2 data movement, with the AVX2 path's pass 1,
+    /// loads and stores), not yet measured on a CPU that has AVX-512, so the path
     /// measured on every CPU so far comes first (docs/performance.md,
     /// "The pair record of 12 bytes"). Every path gives the same bits, so
     /// the order changes only the speed; `BEDLOAD_KERNEL=avx512` forces it.
@@ -186,7 +196,8 @@ pub(crate) struct Chunk<'a> {
     pub coeffs: &'a [PairCoeffs],
     /// The shifts of the periodic images (`NeighborList::images`), m.
     pub images: &'a [DVec3; IMAGES],
-    /// The grains' state as [`P4`] records (read by the AVX2 path).
+    /// The grains' positions and radii as [`P4`] records (read by the AVX2
+    /// path).
     pub packed: &'a Packed,
     /// `images` as [`P4`] records ([`P4::images`]).
     pub images4: &'a [P4; IMAGES],
@@ -235,7 +246,8 @@ unsafe fn run_avx512(
     // SAFETY: the caller checked that the CPU has AVX2 and AVX-512F; pass 1
     // and pass 2's loads and stores are the AVX2 path's, its law on 8 lanes
     let nh = unsafe { pass1_avx2(p, &mut c, mode, &mut hits) };
-    run_lanes_touching::<AVX512_BATCH, true>(law, p, c, mode, &hits[..nh])
+    // SAFETY: as for pass 1
+    unsafe { run_lanes_touching::<AVX512_BATCH, true>(law, p, c, mode, &hits[..nh]) }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -244,11 +256,14 @@ unsafe fn run_avx2(law: HmParams, p: &Kinematics, mut c: Chunk, mode: SpringMode
     let mut hits = [0u16; MAX_CHUNK];
     // SAFETY: the caller checked that the CPU has AVX2
     let nh = unsafe { pass1_avx2(p, &mut c, mode, &mut hits) };
-    run_lanes_touching::<AVX2_BATCH, true>(law, p, c, mode, &hits[..nh])
+    // SAFETY: as for pass 1
+    unsafe { run_lanes_touching::<AVX2_BATCH, true>(law, p, c, mode, &hits[..nh]) }
 }
 
-/// Prefix counts of the set bits of a 4-bit mask, lane by lane (the
-/// number of set bits below each lane), and the lanes' masks.
+/// Three tables indexed by a 4-bit mask: the prefix counts of its set bits,
+/// lane by lane (the number of set bits below each lane), the lanes' masks
+/// (all ones where set), and the positions of the set bits in order, as four
+/// 16-bit fields.
 const fn prefix_tables() -> ([[u32; 4]; 16], [[u32; 4]; 16], [u64; 16]) {
     let mut pre = [[0u32; 4]; 16];
     let mut lanes = [[0u32; 4]; 16];
@@ -300,6 +315,10 @@ unsafe fn transpose4(v: [std::arch::x86_64::__m256d; 4]) -> [std::arch::x86_64::
 /// transpose), then what [`pass1_blocks`] does with the outcomes, from a
 /// 4-bit mask: the hit list and the slots from tables of prefix counts,
 /// the springs of the pairs apart cleared with a bit mask.
+///
+/// # Safety
+/// The CPU has AVX2. (For right results `c.packed` holds the positions and
+/// radii of `p`; its length is checked.)
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 unsafe fn pass1_avx2(
@@ -354,6 +373,7 @@ unsafe fn pass1_avx2(
                 // SAFETY: a table row is 16 bytes
                 unsafe { _mm_loadu_si128(pre[bits].as_ptr() as *const __m128i) },
             ),
+            // SAFETY: as above
             unsafe { _mm_loadu_si128(lanes[bits].as_ptr() as *const __m128i) },
         );
         let sl = &mut c.slot[k..k + 4];
@@ -631,9 +651,9 @@ impl<const L: usize> Batch<L> {
     }
 
     /// [`Self::load`] on AVX2, four lanes at a time: each grain's position
-    /// and radius (one [`P4`] of [`Packed`]), velocity and spin, each pair's
-    /// coefficients and spring, loaded as 256-bit vectors and transposed
-    /// into the lanes. The same values: the copies, `d = x_i - (x_j + s)`
+    /// and radius (one 256-bit load of a [`P4`] of [`Packed`]), velocity and
+    /// spin (128 + 64 bits each), each pair's coefficients (256 bits) and
+    /// spring (128 + 64 bits), transposed into the lanes. The same values: the copies, `d = x_i - (x_j + s)`
     /// and `v_i - v_j` component by component.
     ///
     /// # Safety
@@ -870,8 +890,8 @@ impl<const L: usize> Batch<L> {
     }
 }
 
-/// Candidates per block of pass 1 on the AVX2 and 2-lane paths, and pairs
-/// per batch of pass 2 on the AVX2 path (four independent chains of 4-lane
+/// Candidates per block of pass 1 on the 2-lane path (the AVX2 pass 1 takes
+/// 4 at a time), and pairs per batch of pass 2 on the AVX2 path (four independent chains of 4-lane
 /// instructions, so that the latencies of the square roots and divisions
 /// overlap): chosen by measurement, docs/performance.md.
 const PASS1_BLOCK: usize = 16;
@@ -892,7 +912,8 @@ fn run_lanes<const B: usize, const L: usize>(
 ) -> (usize, f64) {
     let mut hits = [0u16; MAX_CHUNK];
     let nh = pass1_blocks::<B>(p, &mut c, mode, &mut hits);
-    run_lanes_touching::<L, false>(law, p, c, mode, &hits[..nh])
+    // SAFETY: without PACKED no AVX2 code runs
+    unsafe { run_lanes_touching::<L, false>(law, p, c, mode, &hits[..nh]) }
 }
 
 /// Pass 1 for pair `k` of the chunk: whether it touches (then its index is
@@ -916,7 +937,8 @@ fn pass1_one(
 }
 
 /// Whether pair `pr` touches: `|x_i - (x_j + s)|^2 < (r_i + r_j)^2`, the
-/// scalar kernel's test with its grouping (pass 1 on every path).
+/// scalar kernel's test with its grouping (pass 1 of the 2-lane path, and
+/// of the last `n % 4` candidates of a chunk on AVX2).
 #[inline(always)]
 fn touches(p: &Kinematics, images: &[DVec3; IMAGES], pr: &Pair) -> bool {
     let (i, j) = (pr.i as usize, pr.j as usize);
@@ -950,8 +972,12 @@ fn end_contact(c: &mut Chunk, k: usize, mode: SpringMode) {
 }
 
 /// Pass 2 of a chunk: the touching pairs `hits`, `L` at a time.
+///
+/// # Safety
+/// With `PACKED` (the AVX2 loads and stores) the CPU has AVX2. (For right
+/// results `c.packed` then holds the positions and radii of `p`.)
 #[inline(always)]
-fn run_lanes_touching<const L: usize, const PACKED: bool>(
+unsafe fn run_lanes_touching<const L: usize, const PACKED: bool>(
     law: HmParams,
     p: &Kinematics,
     c: Chunk,
@@ -973,7 +999,7 @@ fn run_lanes_touching<const L: usize, const PACKED: bool>(
         }
         #[cfg(target_arch = "x86_64")]
         if PACKED {
-            // SAFETY: PACKED only where the CPU has AVX2 (run_avx2, run_avx512)
+            // SAFETY: with PACKED the CPU has AVX2 (this function's contract)
             unsafe { b.load_packed(&idx, &c, p, rk) };
         } else {
             b.load(&idx, &c, p, rk);
@@ -1008,4 +1034,223 @@ fn run_lanes_touching<const L: usize, const PACKED: bool>(
         start += L;
     }
     (nh, max_overlap)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// xorshift64: a reproducible stream of test inputs.
+    struct Rng(u64);
+
+    impl Rng {
+        fn u(&mut self) -> u64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            self.0
+        }
+        /// Uniform in [off, off + scale).
+        fn f(&mut self, scale: f64, off: f64) -> f64 {
+            (self.u() >> 11) as f64 / (1u64 << 53) as f64 * scale + off
+        }
+        /// As `f`, but now and then a signed zero or the value negated.
+        fn odd(&mut self, scale: f64, off: f64) -> f64 {
+            let v = self.f(scale, off);
+            match self.u() % 40 {
+                0 => -0.0,
+                1 => 0.0,
+                2 => -v,
+                _ => v,
+            }
+        }
+        fn v3(&mut self, scale: f64, off: f64) -> DVec3 {
+            DVec3::new(
+                self.odd(scale, off),
+                self.odd(scale, off),
+                self.odd(scale, off),
+            )
+        }
+    }
+
+    /// Every bit a chunk's evaluation produces: the touching count, the
+    /// largest overlap, the springs, the touching pairs' outputs, the slots
+    /// and the RK4 history.
+    type Bits = (usize, u64, Vec<u64>, Vec<u64>, Vec<u32>, Vec<u64>);
+
+    fn bits(v: impl IntoIterator<Item = DVec3>) -> Vec<u64> {
+        v.into_iter()
+            .flat_map(|d| d.to_array().map(f64::to_bits))
+            .collect()
+    }
+
+    struct Case {
+        pos: Vec<DVec3>,
+        vel: Vec<DVec3>,
+        omega: Vec<DVec3>,
+        radius: Vec<f64>,
+        fixed: Vec<bool>,
+        images: [DVec3; IMAGES],
+        pairs: Vec<Pair>,
+        coeffs: Vec<PairCoeffs>,
+        springs: Vec<DVec3>,
+        hist: Vec<Rk4Hist>,
+    }
+
+    impl Case {
+        fn new(rng: &mut Rng, npairs: usize) -> Case {
+            let ng = 2 + (rng.u() % 60) as usize;
+            let size = rng.f(1.0, 0.2);
+            let mut images = [DVec3::ZERO; IMAGES];
+            for im in images.iter_mut().skip(1) {
+                *im = DVec3::new(rng.odd(1.0, -0.5), rng.odd(0.3, -0.15), 0.0);
+            }
+            Case {
+                pos: (0..ng).map(|_| rng.v3(size, 0.0)).collect(),
+                vel: (0..ng).map(|_| rng.v3(1.0, -0.5)).collect(),
+                omega: (0..ng).map(|_| rng.v3(10.0, -5.0)).collect(),
+                radius: (0..ng).map(|_| rng.f(0.2, 0.05)).collect(),
+                fixed: vec![false; ng],
+                images,
+                pairs: (0..npairs)
+                    .map(|_| Pair {
+                        i: (rng.u() % ng as u64) as u32,
+                        j: (rng.u() % ng as u64) as u32,
+                        // codes past the table's 16 entries too: masked
+                        image: if rng.u().is_multiple_of(5) {
+                            rng.u() as u32
+                        } else {
+                            (rng.u() % 16) as u32
+                        },
+                    })
+                    .collect(),
+                coeffs: (0..npairs)
+                    .map(|_| PairCoeffs {
+                        kn: rng.f(1e5, 0.0),
+                        kt: rng.f(1e5, 0.0),
+                        en: rng.f(1.0, 0.0),
+                        et: rng.odd(1.0, 0.0),
+                    })
+                    .collect(),
+                springs: (0..npairs).map(|_| rng.v3(1e-3, -5e-4)).collect(),
+                hist: (0..npairs)
+                    .map(|_| Rk4Hist {
+                        vt_prev: rng.v3(1.0, -0.5),
+                        vt_acc: rng.v3(1.0, -0.5),
+                    })
+                    .collect(),
+            }
+        }
+
+        fn kinematics(&self) -> Kinematics<'_> {
+            Kinematics {
+                pos: &self.pos,
+                vel: &self.vel,
+                omega: &self.omega,
+                radius: &self.radius,
+                fixed: &self.fixed,
+                fluctuation: &[],
+            }
+        }
+
+        /// The chunk evaluated on `path` (or, for `None`, the 16-lane code
+        /// without the AVX2 data movement, as compiled for the baseline).
+        fn run(&self, path: Option<KernelPath>, mode: SpringMode) -> Bits {
+            let n = self.pairs.len();
+            let (mut springs, mut hist) = (self.springs.clone(), self.hist.clone());
+            // outputs and slots start as garbage: every one read is written
+            let mut out = vec![
+                PairOut {
+                    f: DVec3::splat(7.0),
+                    c: DVec3::splat(9.0)
+                };
+                n
+            ];
+            let mut slot = vec![12345u32; n];
+            let p = self.kinematics();
+            let mut packed = Packed::default();
+            packed.fill(&p);
+            let images4 = P4::images(&self.images);
+            let verlet = matches!(mode, SpringMode::Verlet(_));
+            let c = Chunk {
+                pairs: &self.pairs,
+                coeffs: &self.coeffs,
+                images: &self.images,
+                packed: &packed,
+                images4: &images4,
+                springs: &mut springs,
+                out: &mut out,
+                slot: &mut slot,
+                base: 77,
+                hist: if verlet { &mut [] } else { &mut hist },
+            };
+            let law = HmParams {
+                mu: 0.5,
+                no_attraction: true,
+            };
+            let (nh, max) = match path {
+                Some(path) => pairs_hertz_mindlin(path, law, &p, c, mode),
+                None => run_lanes::<PASS1_BLOCK, AVX2_BATCH>(law, &p, c, mode),
+            };
+            let outs = out[..nh].iter().flat_map(|o| [o.f, o.c]);
+            let hist = hist.iter().flat_map(|h| [h.vt_prev, h.vt_acc]);
+            (
+                nh,
+                max.to_bits(),
+                bits(springs),
+                bits(outs),
+                slot,
+                bits(hist),
+            )
+        }
+    }
+
+    /// Every vectorised path available here gives the bits of the 2-lane
+    /// path for random chunks of every length from 0 to 79 (the 4-candidate
+    /// groups of the AVX2 pass 1 with each tail, full and partial batches)
+    /// and up to the largest chunk, in each spring mode, with signed zeros
+    /// in the inputs: the hit list, slots, springs, outputs and history.
+    #[test]
+    fn every_lane_path_gives_the_two_lane_paths_bits_on_random_chunks() {
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let paths: Vec<KernelPath> = [KernelPath::Avx2, KernelPath::Avx512]
+            .into_iter()
+            .filter(|p| p.available())
+            .collect();
+        let modes = [
+            SpringMode::Verlet(1e-4),
+            SpringMode::Rk4First,
+            SpringMode::Rk4Stage(5e-5, 2.0),
+            SpringMode::Rk4Stage(1e-4, 1.0),
+        ];
+        let (mut hits, mut candidates) = (0, 0);
+        for trial in 0..240 {
+            let n = if trial < 80 {
+                trial
+            } else {
+                (rng.u() % (MAX_CHUNK as u64 + 1)) as usize
+            };
+            let case = Case::new(&mut rng, n);
+            for mode in modes {
+                let reference = case.run(Some(KernelPath::Portable), mode);
+                assert!(
+                    reference == case.run(None, mode),
+                    "16 lanes, trial {trial}, {n} pairs"
+                );
+                for &path in &paths {
+                    assert!(
+                        reference == case.run(Some(path), mode),
+                        "{path:?}, trial {trial}, {n} pairs"
+                    );
+                }
+                hits += reference.0;
+                candidates += n;
+            }
+        }
+        // neither all apart nor all touching: both sides of every select ran
+        assert!(
+            hits > candidates / 10 && hits < candidates * 9 / 10,
+            "{hits} of {candidates}"
+        );
+    }
 }
