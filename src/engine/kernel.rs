@@ -260,6 +260,57 @@ unsafe fn run_avx2(law: HmParams, p: &Kinematics, mut c: Chunk, mode: SpringMode
     unsafe { run_lanes_touching::<AVX2_BATCH, true>(law, p, c, mode, &hits[..nh]) }
 }
 
+/// The columns of four rows of 3 f64 in memory (a `DVec3` each): the
+/// 128-bit halves inserted from memory and unpacked, with no lane-crossing
+/// permute.
+///
+/// # Safety
+/// The CPU has AVX2; each pointer reads 3 f64.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn columns3(r: [*const f64; 4]) -> [std::arch::x86_64::__m256d; 3] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract
+    unsafe {
+        let pair = |a: __m128d, b: __m128d| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a), b);
+        let xy02 = pair(_mm_loadu_pd(r[0]), _mm_loadu_pd(r[2]));
+        let xy13 = pair(_mm_loadu_pd(r[1]), _mm_loadu_pd(r[3]));
+        let z02 = pair(_mm_load_sd(r[0].add(2)), _mm_load_sd(r[2].add(2)));
+        let z13 = pair(_mm_load_sd(r[1].add(2)), _mm_load_sd(r[3].add(2)));
+        [
+            _mm256_unpacklo_pd(xy02, xy13),
+            _mm256_unpackhi_pd(xy02, xy13),
+            _mm256_unpacklo_pd(z02, z13),
+        ]
+    }
+}
+
+/// The columns of four rows of 4 f64 in memory, as [`columns3`].
+///
+/// # Safety
+/// The CPU has AVX2; each pointer reads 4 f64.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn columns4(r: [*const f64; 4]) -> [std::arch::x86_64::__m256d; 4] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract
+    unsafe {
+        let pair = |a: __m128d, b: __m128d| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a), b);
+        let lo02 = pair(_mm_loadu_pd(r[0]), _mm_loadu_pd(r[2]));
+        let lo13 = pair(_mm_loadu_pd(r[1]), _mm_loadu_pd(r[3]));
+        let hi02 = pair(_mm_loadu_pd(r[0].add(2)), _mm_loadu_pd(r[2].add(2)));
+        let hi13 = pair(_mm_loadu_pd(r[1].add(2)), _mm_loadu_pd(r[3].add(2)));
+        [
+            _mm256_unpacklo_pd(lo02, lo13),
+            _mm256_unpackhi_pd(lo02, lo13),
+            _mm256_unpacklo_pd(hi02, hi13),
+            _mm256_unpackhi_pd(hi02, hi13),
+        ]
+    }
+}
+
 /// Three tables indexed by a 4-bit mask: the prefix counts of its set bits,
 /// lane by lane (the number of set bits below each lane), the lanes' masks
 /// (all ones where set), and the positions of the set bits in order, as four
@@ -686,8 +737,9 @@ impl<const L: usize> Batch<L> {
         let img = c.images4.as_ptr() as *const f64;
         for g in 0..L / 4 {
             let z = _mm256_setzero_pd();
-            let (mut dr, mut vr, mut oi, mut oj, mut co, mut sp) =
-                ([z; 4], [z; 4], [z; 4], [z; 4], [z; 4], [z; 4]);
+            let (mut dr, mut vr) = ([z; 4], [z; 4]);
+            let nul = std::ptr::null::<f64>();
+            let (mut oi, mut oj, mut co, mut sp) = ([nul; 4], [nul; 4], [nul; 4], [nul; 4]);
             for q in 0..4 {
                 let k = idx[4 * g + q];
                 // SAFETY: k < np (checked above), the length of the pairs,
@@ -705,10 +757,10 @@ impl<const L: usize> Batch<L> {
                     dr[q] = _mm256_blend_pd::<0b1000>(_mm256_sub_pd(a, _mm256_add_pd(b, s)), a);
                     let vv = _mm256_sub_pd(ld3(vp.add(3 * i)), ld3(vp.add(3 * j)));
                     vr[q] = _mm256_blend_pd::<0b1000>(vv, b);
-                    oi[q] = ld3(wp.add(3 * i));
-                    oj[q] = ld3(wp.add(3 * j));
-                    co[q] = _mm256_loadu_pd(c.coeffs.as_ptr().add(k) as *const f64);
-                    sp[q] = ld3(c.springs.as_ptr().add(k) as *const f64);
+                    oi[q] = wp.add(3 * i);
+                    oj[q] = wp.add(3 * j);
+                    co[q] = c.coeffs.as_ptr().add(k) as *const f64;
+                    sp[q] = c.springs.as_ptr().add(k) as *const f64;
                 }
             }
             let o = 4 * g;
@@ -726,20 +778,20 @@ impl<const L: usize> Batch<L> {
                 st(&mut self.vij[1], y);
                 st(&mut self.vij[2], z);
                 st(&mut self.rj, r);
-                let [x, y, z, _] = transpose4(oi);
+                let [x, y, z] = columns3(oi);
                 st(&mut self.oi[0], x);
                 st(&mut self.oi[1], y);
                 st(&mut self.oi[2], z);
-                let [x, y, z, _] = transpose4(oj);
+                let [x, y, z] = columns3(oj);
                 st(&mut self.oj[0], x);
                 st(&mut self.oj[1], y);
                 st(&mut self.oj[2], z);
-                let [kn, kt, en, et] = transpose4(co);
+                let [kn, kt, en, et] = columns4(co);
                 st(&mut self.kn, kn);
                 st(&mut self.kt, kt);
                 st(&mut self.en, en);
                 st(&mut self.et, et);
-                let [x, y, z, _] = transpose4(sp);
+                let [x, y, z] = columns3(sp);
                 st(&mut self.spring[0], x);
                 st(&mut self.spring[1], y);
                 st(&mut self.spring[2], z);
