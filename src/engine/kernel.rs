@@ -260,9 +260,28 @@ unsafe fn run_avx2(law: HmParams, p: &Kinematics, mut c: Chunk, mode: SpringMode
     unsafe { run_lanes_touching::<AVX2_BATCH, true>(law, p, c, mode, &hits[..nh]) }
 }
 
-/// The columns of four rows of 3 f64 in memory (a `DVec3` each): the
-/// 128-bit halves inserted from memory and unpacked, with no lane-crossing
-/// permute.
+/// Columns `off` and `off + 1` of four rows of f64 in memory: the rows'
+/// 128-bit pieces at `off` inserted two by two and unpacked, with no
+/// lane-crossing permute.
+///
+/// # Safety
+/// The CPU has AVX2; each pointer reads 2 f64 from `off`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+unsafe fn columns2(r: [*const f64; 4], off: usize) -> [std::arch::x86_64::__m256d; 2] {
+    use std::arch::x86_64::*;
+    // SAFETY: the caller's contract
+    unsafe {
+        let ld = |q: usize| _mm_loadu_pd(r[q].add(off));
+        let r02 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(ld(0)), ld(2));
+        let r13 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(ld(1)), ld(3));
+        [_mm256_unpacklo_pd(r02, r13), _mm256_unpackhi_pd(r02, r13)]
+    }
+}
+
+/// The columns of four rows of 3 f64 in memory (a `DVec3` each), as
+/// [`columns2`], the third from single loads.
 ///
 /// # Safety
 /// The CPU has AVX2; each pointer reads 3 f64.
@@ -273,20 +292,15 @@ unsafe fn columns3(r: [*const f64; 4]) -> [std::arch::x86_64::__m256d; 3] {
     use std::arch::x86_64::*;
     // SAFETY: the caller's contract
     unsafe {
-        let pair = |a: __m128d, b: __m128d| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a), b);
-        let xy02 = pair(_mm_loadu_pd(r[0]), _mm_loadu_pd(r[2]));
-        let xy13 = pair(_mm_loadu_pd(r[1]), _mm_loadu_pd(r[3]));
-        let z02 = pair(_mm_load_sd(r[0].add(2)), _mm_load_sd(r[2].add(2)));
-        let z13 = pair(_mm_load_sd(r[1].add(2)), _mm_load_sd(r[3].add(2)));
-        [
-            _mm256_unpacklo_pd(xy02, xy13),
-            _mm256_unpackhi_pd(xy02, xy13),
-            _mm256_unpacklo_pd(z02, z13),
-        ]
+        let [x, y] = columns2(r, 0);
+        let z = |q: usize| _mm_load_sd(r[q].add(2));
+        let z02 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z(0)), z(2));
+        let z13 = _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(z(1)), z(3));
+        [x, y, _mm256_unpacklo_pd(z02, z13)]
     }
 }
 
-/// The columns of four rows of 4 f64 in memory, as [`columns3`].
+/// The columns of four rows of 4 f64 in memory, as [`columns2`].
 ///
 /// # Safety
 /// The CPU has AVX2; each pointer reads 4 f64.
@@ -294,21 +308,9 @@ unsafe fn columns3(r: [*const f64; 4]) -> [std::arch::x86_64::__m256d; 3] {
 #[target_feature(enable = "avx2")]
 #[inline]
 unsafe fn columns4(r: [*const f64; 4]) -> [std::arch::x86_64::__m256d; 4] {
-    use std::arch::x86_64::*;
     // SAFETY: the caller's contract
-    unsafe {
-        let pair = |a: __m128d, b: __m128d| _mm256_insertf128_pd::<1>(_mm256_castpd128_pd256(a), b);
-        let lo02 = pair(_mm_loadu_pd(r[0]), _mm_loadu_pd(r[2]));
-        let lo13 = pair(_mm_loadu_pd(r[1]), _mm_loadu_pd(r[3]));
-        let hi02 = pair(_mm_loadu_pd(r[0].add(2)), _mm_loadu_pd(r[2].add(2)));
-        let hi13 = pair(_mm_loadu_pd(r[1].add(2)), _mm_loadu_pd(r[3].add(2)));
-        [
-            _mm256_unpacklo_pd(lo02, lo13),
-            _mm256_unpackhi_pd(lo02, lo13),
-            _mm256_unpacklo_pd(hi02, hi13),
-            _mm256_unpackhi_pd(hi02, hi13),
-        ]
-    }
+    let ([a, b], [c, d]) = unsafe { (columns2(r, 0), columns2(r, 2)) };
+    [a, b, c, d]
 }
 
 /// Three tables indexed by a 4-bit mask: the prefix counts of its set bits,
