@@ -349,14 +349,19 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             });
     }
 
-    /// Pair forces into the output slots; returns (touching, largest overlap).
+    /// Pair forces into the output slots; returns (touching, largest overlap,
+    /// largest slot written: the gather's bound check, made here in the same
+    /// parallel loop instead of one of its own).
     fn pair_stage(
         &mut self,
         k: &Kinematics,
         springs: &mut [DVec3],
         mode: SpringMode,
-    ) -> (usize, f64) {
-        let red = |a: (usize, f64), b: (usize, f64)| (a.0 + b.0, a.1.max(b.1));
+    ) -> (usize, f64, u32) {
+        type Tally = (usize, f64, u32);
+        let red = |a: Tally, b: Tally| (a.0 + b.0, a.1.max(b.1), a.2.max(b.2));
+        // whatever the path, the drift's copy serves this evaluation only
+        let fresh = std::mem::replace(&mut self.packed.fresh, false);
         // every pair has its coefficients, spring, slot and output (the
         // zips below would stop at the shortest)
         let np = self.nl.pairs.len();
@@ -376,7 +381,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             let images = &self.nl.images;
             let images4 = kernel::P4::images(images);
             if matches!(path, KernelPath::Avx2 | KernelPath::Avx512) {
-                self.packed.fill(k);
+                self.packed.fill_unless(fresh, k);
             }
             let packed = &self.packed;
             // out[0] is the slot of zeros; chunk c's outputs start at 1 + c CHUNK
@@ -389,7 +394,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 .zip(self.out[1..].par_chunks_mut(CHUNK))
                 .zip(self.slot.par_chunks_mut(CHUNK))
                 .enumerate();
-            let run = |ci: usize, (pairs, coeffs), springs, out, slot, hist| {
+            let run = |ci: usize, (pairs, coeffs), springs, out, slot: &mut [u32], hist| {
                 let c = kernel::Chunk {
                     pairs,
                     coeffs,
@@ -398,20 +403,21 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     images4: &images4,
                     springs,
                     out,
-                    slot,
+                    slot: &mut *slot,
                     base: (1 + ci * CHUNK) as u32,
                     hist,
                 };
-                kernel::pairs_hertz_mindlin(path, law, k, c, mode)
+                let (touching, overlap) = kernel::pairs_hertz_mindlin(path, law, k, c, mode);
+                (touching, overlap, slot.iter().copied().max().unwrap_or(0))
             };
             return match mode {
                 SpringMode::Verlet(_) => chunks
                     .map(|(ci, (((pc, s), o), sl))| run(ci, pc, s, o, sl, &mut []))
-                    .reduce(|| (0, 0.0), red),
+                    .reduce(|| (0, 0.0, 0), red),
                 _ => chunks
                     .zip(self.rk_pairs.par_chunks_mut(CHUNK))
                     .map(|((ci, (((pc, s), o), sl)), h)| run(ci, pc, s, o, sl, h))
-                    .reduce(|| (0, 0.0), red),
+                    .reduce(|| (0, 0.0, 0), red),
             };
         }
         // the scalar kernel: pair k's output in slot k + 1
@@ -426,7 +432,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             .enumerate();
         let slot_of = |k: usize, sl: &mut u32, r: (usize, f64)| {
             *sl = if r.0 == 1 { k as u32 + 1 } else { 0 };
-            r
+            (r.0, r.1, *sl)
         };
         match mode {
             SpringMode::Verlet(_) => pairs
@@ -435,7 +441,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     let r = pair_kernel(law, k_, p, nl.shift(p), co, s, o, None, mode);
                     slot_of(k, sl, r)
                 })
-                .reduce(|| (0, 0.0), red),
+                .reduce(|| (0, 0.0, 0), red),
             _ => pairs
                 .zip(self.rk_pairs.par_iter_mut())
                 .with_min_len(1024)
@@ -443,7 +449,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     let r = pair_kernel(law, k_, p, nl.shift(p), co, s, o, Some(r), mode);
                     slot_of(k, sl, r)
                 })
-                .reduce(|| (0, 0.0), red),
+                .reduce(|| (0, 0.0, 0), red),
         }
     }
 
@@ -483,7 +489,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         };
         self.fluid_stage(k, flow);
         let t0 = Instant::now();
-        let (npairs_touch, max_pair) = self.pair_stage(k, &mut contacts.springs, mode);
+        let (npairs_touch, max_pair, max_slot) = self.pair_stage(k, &mut contacts.springs, mode);
         if let Some(roll) = self.rolling {
             self.rolling_stage(k, &mut rolling_history.springs, roll, mode);
         }
@@ -492,10 +498,10 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // gather per particle: body, pairs (canonical order), wall, drag
         let nl = &self.nl;
         let (out, slot): (&[PairOut], &[u32]) = (&self.out, &self.slot);
-        // every slot inside the output buffer, checked once (a vectorised
-        // maximum) so that the gather reads the outputs without a check each
-        let max_slot = slot.par_iter().with_min_len(4096).copied().max();
-        assert!(max_slot.unwrap_or(0) < out.len() as u32);
+        // every slot inside the output buffer (the largest, found by the
+        // pair stage over every slot), checked once so that the gather
+        // reads the outputs without a check each
+        assert!(max_slot < out.len() as u32);
         // SAFETY: every slot is < out.len() (the assertion above)
         let at = |s: u32| unsafe { out.get_unchecked(s as usize) };
         let props = &self.props;

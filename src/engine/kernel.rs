@@ -77,9 +77,22 @@ impl P4 {
 pub(crate) struct Packed {
     /// Position and radius.
     pub pos: Vec<P4>,
+    /// Whether `pos` already holds the positions of the next force
+    /// evaluation: set by the Verlet drift, which writes them as it moves
+    /// the grains, cleared by a rebuild (which wraps positions into the
+    /// box) and by the evaluation that uses them.
+    pub fresh: bool,
 }
 
 impl Packed {
+    /// Copy the grains' positions and radii unless `fresh` (the drift did;
+    /// see [`Packed::fresh`]).
+    pub(crate) fn fill_unless(&mut self, fresh: bool, k: &Kinematics) {
+        if !(fresh && self.pos.len() == k.pos.len()) {
+            self.fill(k);
+        }
+    }
+
     /// Copy the grains' positions and radii.
     pub(crate) fn fill(&mut self, k: &Kinematics) {
         let n = k.pos.len();

@@ -22,7 +22,7 @@ use crate::config::{Config, IntegratorKind};
 use crate::engine::fluid::{FluidForcing, LogLawFlow};
 use crate::engine::forces::{half_kick, select, Motion, PairOut, Rk4Hist, SpringMode};
 use crate::engine::forcing::{Forcing, ParticleConstants};
-use crate::engine::kernel::KernelPath;
+use crate::engine::kernel::{KernelPath, P4};
 use crate::engine::neighbor::{Geometry, NeighborList};
 pub use crate::engine::stage::{Stage, StageTimes, StepStats};
 use crate::engine::state::State;
@@ -280,9 +280,19 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     /// Rebuild the neighbour list if needed (wrapping positions first).
     /// Returns true when it rebuilt.
     pub fn maybe_rebuild(&mut self, state: &mut State) -> bool {
+        self.rebuild_if(state, None)
+    }
+
+    /// `maybe_rebuild`, with `moved`, when given, saying whether some
+    /// particle moved more than half the skin since the last build (as the
+    /// Verlet drift finds while it moves them).
+    fn rebuild_if(&mut self, state: &mut State, moved: Option<bool>) -> bool {
         let t0 = Instant::now();
-        let need = self.force_rebuild || self.nl.needs_rebuild(&state.pos, self.skin);
+        let need = self.force_rebuild
+            || moved.unwrap_or_else(|| self.nl.needs_rebuild(&state.pos, self.skin));
         if need {
+            // positions are wrapped below: the packed copy is stale
+            self.packed.fresh = false;
             let (lx, ly) = (self.lx, self.ly);
             for (p, im) in state.pos.iter_mut().zip(state.image.iter_mut()) {
                 if p.x < 0.0 {
@@ -405,35 +415,51 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     /// Velocity Verlet half kick of every free particle, `v += dt/2 F/m'`,
     /// `omega += dt/2 T/I` with the state's force and torque, followed by
     /// the drift `x += dt v` (the second half kick is the gather's: `eval`).
-    fn kick_drift(&mut self, state: &mut State) {
+    /// In the same pass each particle's new position is copied for the
+    /// pair kernel ([`kernel::Packed`]) and tested against the neighbour
+    /// list's reference ([`NeighborList::needs_rebuild`]'s test): returns
+    /// whether some particle moved more than half the skin since the last
+    /// build.
+    fn kick_drift(&mut self, state: &mut State) -> bool {
         let t0 = Instant::now();
         let (inv_mt, inv_i) = (&self.props.inv_mt, &self.props.inv_i);
         let (dt, hdt) = (self.dt, 0.5 * self.dt);
-        state
+        let n = state.len();
+        let (radius, ref_pos) = (&state.radius, &self.nl.ref_pos);
+        let listed = ref_pos.len() == n;
+        let lim = 0.25 * self.skin * self.skin;
+        let packed = &mut self.packed.pos;
+        packed.resize(n, P4::default());
+        let moved = state
             .pos
             .par_iter_mut()
             .zip(state.vel.par_iter_mut())
             .zip(state.omega.par_iter_mut())
             .zip(state.force.par_iter())
             .zip(state.torque.par_iter())
+            .zip(packed.par_iter_mut())
             .enumerate()
             .with_min_len(512)
-            .for_each(|(k, ((((p, v), w), f), t))| {
-                if inv_mt[k] == 0.0 {
-                    return;
+            .map(|(k, (((((p, v), w), f), t), pk))| {
+                if inv_mt[k] != 0.0 {
+                    half_kick(v, w, hdt, inv_mt[k], inv_i[k], *f, *t);
+                    *p += dt * *v;
                 }
-                half_kick(v, w, hdt, inv_mt[k], inv_i[k], *f, *t);
-                *p += dt * *v;
-            });
+                *pk = P4([p.x, p.y, p.z, radius[k]]);
+                listed && (*p - ref_pos[k]).length_squared() > lim
+            })
+            .reduce(|| !listed, |a, b| a | b);
+        self.packed.fresh = true;
         self.times.add(Stage::Integrate, t0.elapsed());
+        moved
     }
 
     /// Half kick and drift, forces, and the second half kick, done by the
     /// gather of the force evaluation as it finishes each grain (the
     /// Contacts stage's time includes it).
     fn step_verlet(&mut self, state: &mut State) -> StepStats {
-        self.kick_drift(state);
-        self.maybe_rebuild(state);
+        let moved = self.kick_drift(state);
+        self.rebuild_if(state, Some(moved));
         self.eval_state(state, SpringMode::Verlet(self.dt), Some(0.5 * self.dt))
     }
 
