@@ -503,7 +503,13 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // reads the outputs without a check each
         assert!(max_slot < out.len() as u32);
         // SAFETY: every slot is < out.len() (the assertion above)
-        let at = |s: u32| unsafe { out.get_unchecked(s as usize) };
+        let at = move |s: u32| unsafe { out.get_unchecked(s as usize) };
+        // the pairs by their second grain: a permutation of the pair
+        // indices (`NeighborList::rev`), as many as the slots
+        let rev = nl.rev();
+        assert!(rev.len() == slot.len());
+        // SAFETY: every entry of `rev` is < rev.len() = slot.len()
+        let slot_of = move |p: u32| unsafe { *slot.get_unchecked(p as usize) };
         let props = &self.props;
         let fluid_f = &self.fluid_f;
         let drag_on = flow.drag_on && self.drag.is_some();
@@ -544,8 +550,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     fs += o.f;
                     cs += o.c;
                 }
-                for &pidx in &nl.rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
-                    let o = at(slot[pidx as usize]);
+                for &pidx in &rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
+                    let o = at(slot_of(pidx));
                     fs -= o.f;
                     cs += o.c;
                 }
@@ -555,7 +561,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     for m in &roll_out[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
                         tq += *m;
                     }
-                    for &pidx in &nl.rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
+                    for &pidx in &rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
                         tq -= roll_out[pidx as usize];
                     }
                 }

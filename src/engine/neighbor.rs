@@ -93,9 +93,12 @@ pub struct NeighborList {
     pub images: [DVec3; IMAGES],
     /// For particle k, pairs `own_start[k]..own_start[k+1]` have i = k.
     pub own_start: Vec<u32>,
-    /// For particle k, `rev[rev_start[k]..rev_start[k+1]]` are the pairs with j = k.
+    /// For particle k, `rev()[rev_start[k]..rev_start[k+1]]` are the pairs with j = k.
     pub rev_start: Vec<u32>,
-    pub rev: Vec<u32>,
+    /// The pair indices in the order of their second particle (each once:
+    /// a permutation of `0..pairs.len()` at the last build, which the
+    /// gather relies on to read the slots without a check each).
+    rev: Vec<u32>,
     /// Positions at the last build, m.
     pub ref_pos: Vec<DVec3>,
     /// First upstream neighbour (index, shift added to its position) for shielding.
@@ -165,6 +168,12 @@ impl NeighborList {
     #[inline(always)]
     pub fn shift(&self, p: &Pair) -> DVec3 {
         p.shift(&self.images)
+    }
+
+    /// The pair indices by their second particle (see `rev_start`): a
+    /// permutation of the pair indices of the last build.
+    pub fn rev(&self) -> &[u32] {
+        &self.rev
     }
 
     /// True when some particle moved more than half the skin since the last build.
