@@ -604,8 +604,13 @@ struct Batch<const L: usize> {
     et: [f64; L],
     spring: [[f64; L]; 3],
     prev: [[f64; L]; 3],
+    // intermediates of `compute`: the unit normal, the overlap's square
+    // and fourth roots, the normal relative velocity
+    n: [[f64; L]; 3],
+    sqd: [f64; L],
+    qd: [f64; L],
+    vn: [f64; L],
     // outputs
-    touch: [bool; L],
     delta: [f64; L],
     force: [[f64; L]; 3],
     lever: [[f64; L]; 3],
@@ -629,7 +634,10 @@ impl<const L: usize> Batch<L> {
             et: [0.0; L],
             spring: z,
             prev: z,
-            touch: [false; L],
+            n: z,
+            sqd: [0.0; L],
+            qd: [0.0; L],
+            vn: [0.0; L],
             delta: [0.0; L],
             force: z,
             lever: z,
@@ -859,19 +867,38 @@ impl<const L: usize> Batch<L> {
 
     /// The contact of every lane: the operations of the scalar kernel, in
     /// its order, with its branches as selects.
+    ///
+    /// Written as three loops over the lanes (the geometry; the relative
+    /// velocity and the spring's rotation; the law), their intermediates
+    /// kept in the batch: a lane's operations and their order are those of
+    /// one loop, but each loop's body is short enough for the CPU to run
+    /// the iterations of several 4-lane vectors at once, so that the
+    /// latencies of the square roots and divisions on one lane's chain
+    /// overlap with the others' (one loop's body, about 230 instructions
+    /// per vector, kept the chains of successive vectors apart).
     #[inline(always)]
     fn compute(&mut self, law: HmParams, mode: SpringMode) {
+        // the geometry: the normal, the overlap and its roots
         for l in 0..L {
             let (dx, dy, dz) = (self.d[0][l], self.d[1][l], self.d[2][l]);
-            let (ri, rj) = (self.ri[l], self.rj[l]);
-            let rs = ri + rj;
+            let rs = self.ri[l] + self.rj[l];
             let r2 = (dx * dx) + (dy * dy) + (dz * dz);
-            self.touch[l] = r2 < rs * rs;
             let dist = r2.sqrt();
             let inv = 1.0 / dist;
-            let (nx, ny, nz) = (dx * inv, dy * inv, dz * inv);
+            self.n[0][l] = dx * inv;
+            self.n[1][l] = dy * inv;
+            self.n[2][l] = dz * inv;
             let delta = rs - dist;
             self.delta[l] = delta;
+            let sqd = delta.sqrt();
+            self.sqd[l] = sqd;
+            self.qd[l] = sqd.sqrt();
+        }
+        // the relative velocity at the contact and the spring, rotated
+        // into the tangent plane and (Verlet) advanced
+        for l in 0..L {
+            let (ri, rj) = (self.ri[l], self.rj[l]);
+            let (nx, ny, nz) = (self.n[0][l], self.n[1][l], self.n[2][l]);
             let wx = ri * self.oi[0][l] + rj * self.oj[0][l];
             let wy = ri * self.oi[1][l] + rj * self.oj[1][l];
             let wz = ri * self.oi[2][l] + rj * self.oj[2][l];
@@ -879,7 +906,11 @@ impl<const L: usize> Batch<L> {
             let vy = self.vij[1][l] - (wz * nx - nz * wx);
             let vz = self.vij[2][l] - (wx * ny - nx * wy);
             let vn = (vx * nx) + (vy * ny) + (vz * nz);
+            self.vn[l] = vn;
             let (tx, ty, tz) = (vx - vn * nx, vy - vn * ny, vz - vn * nz);
+            self.vt[0][l] = tx;
+            self.vt[1][l] = ty;
+            self.vt[2][l] = tz;
             // the spring as the integrator asks, rotated into the plane
             let (mut sx, mut sy, mut sz) =
                 (self.spring[0][l], self.spring[1][l], self.spring[2][l]);
@@ -910,9 +941,16 @@ impl<const L: usize> Batch<L> {
                 iy += dt * ty;
                 iz += dt * tz;
             }
-            // the law (laws::contact::HertzMindlin)
-            let sqd = delta.sqrt();
-            let qd = sqd.sqrt();
+            self.s_out[0][l] = ix;
+            self.s_out[1][l] = iy;
+            self.s_out[2][l] = iz;
+        }
+        // the law (laws::contact::HertzMindlin)
+        for l in 0..L {
+            let (nx, ny, nz) = (self.n[0][l], self.n[1][l], self.n[2][l]);
+            let (tx, ty, tz) = (self.vt[0][l], self.vt[1][l], self.vt[2][l]);
+            let (mut ix, mut iy, mut iz) = (self.s_out[0][l], self.s_out[1][l], self.s_out[2][l]);
+            let (delta, sqd, qd, vn) = (self.delta[l], self.sqd[l], self.qd[l], self.vn[l]);
             let mut fn_mag = self.kn[l] * delta * sqd - self.en[l] * qd * vn;
             if law.no_attraction && fn_mag < 0.0 {
                 fn_mag = 0.0;
@@ -939,9 +977,6 @@ impl<const L: usize> Batch<L> {
             self.s_out[0][l] = ix;
             self.s_out[1][l] = iy;
             self.s_out[2][l] = iz;
-            self.vt[0][l] = tx;
-            self.vt[1][l] = ty;
-            self.vt[2][l] = tz;
             self.force[0][l] = fn_mag * nx + fx;
             self.force[1][l] = fn_mag * ny + fy;
             self.force[2][l] = fn_mag * nz + fz;
