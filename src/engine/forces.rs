@@ -373,6 +373,13 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 && (matches!(mode, SpringMode::Verlet(_)) || self.rk_pairs.len() == np),
             "pair buffers out of step with the neighbour list"
         );
+        // the springs of the pairs apart at the last evaluation are zero
+        // (`Stepper::zero_apart`): a Verlet evaluation after a Verlet one
+        // on the same list and springs
+        let print = (self.nl.builds, springs.as_ptr() as usize, np);
+        let verlet = matches!(mode, SpringMode::Verlet(_));
+        let prev_slots = verlet && self.zero_apart == Some(print);
+        self.zero_apart = None;
         if let (Some((mu, no_attraction)), true) =
             (self.contact.paper_law(), self.kernel != KernelPath::Scalar)
         {
@@ -380,7 +387,8 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             let (path, law) = (self.kernel, HmParams { mu, no_attraction });
             let images = &self.nl.images;
             let images4 = kernel::P4::images(images);
-            if matches!(path, KernelPath::Avx2 | KernelPath::Avx512) {
+            let packed_path = matches!(path, KernelPath::Avx2 | KernelPath::Avx512);
+            if packed_path {
                 self.packed.fill_unless(fresh, k);
             }
             let packed = &self.packed;
@@ -405,12 +413,13 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     out,
                     slot: &mut *slot,
                     base: (1 + ci * CHUNK) as u32,
+                    prev_slots,
                     hist,
                 };
                 let (touching, overlap) = kernel::pairs_hertz_mindlin(path, law, k, c, mode);
                 (touching, overlap, slot.iter().copied().max().unwrap_or(0))
             };
-            return match mode {
+            let tally = match mode {
                 SpringMode::Verlet(_) => chunks
                     .map(|(ci, (((pc, s), o), sl))| run(ci, pc, s, o, sl, &mut []))
                     .reduce(|| (0, 0.0, 0), red),
@@ -419,6 +428,11 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     .map(|((ci, (((pc, s), o), sl)), h)| run(ci, pc, s, o, sl, h))
                     .reduce(|| (0, 0.0, 0), red),
             };
+            // (the 2-lane path's pass 1 clears every pair apart's spring)
+            if verlet && packed_path {
+                self.zero_apart = Some(print);
+            }
+            return tally;
         }
         // the scalar kernel: pair k's output in slot k + 1
         let (law, nl, k_) = (&self.contact, &self.nl, k);

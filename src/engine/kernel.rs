@@ -223,6 +223,13 @@ pub(crate) struct Chunk<'a> {
     pub slot: &'a mut [u32],
     /// Index of `out[0]` in the whole output buffer.
     pub base: u32,
+    /// `slot` holds the slots of the last evaluation, and the spring of
+    /// every pair apart at it is zero (`Stepper::zero_apart`): the AVX2
+    /// pass 1 of a Verlet evaluation then clears the springs only of the
+    /// pairs that touched at the last evaluation and no longer do (the
+    /// others apart are zero already), the same bits without rewriting
+    /// the springs of every block. The 2-lane path ignores it.
+    pub prev_slots: bool,
     /// RK4 history (empty for Verlet).
     pub hist: &'a mut [Rk4Hist],
 }
@@ -443,6 +450,17 @@ unsafe fn pass1_avx2(
             unsafe { _mm_loadu_si128(lanes[bits].as_ptr() as *const __m128i) },
         );
         let sl = &mut c.slot[k..k + 4];
+        // the pairs that touched at the last evaluation and no longer do
+        // (with `prev_slots`; else every pair apart may hold a spring)
+        let ended = if c.prev_slots {
+            // SAFETY: 4 slots (16 bytes) from k, checked by the slice above
+            let old = unsafe { _mm_loadu_si128(sl.as_ptr() as *const __m128i) };
+            let apart =
+                _mm_movemask_ps(_mm_castsi128_ps(_mm_cmpeq_epi32(old, _mm_setzero_si128())));
+            !apart & !(bits as i32) & 0xF
+        } else {
+            0xF
+        };
         // SAFETY: 4 slots (16 bytes) from k, checked by the slice above
         unsafe { _mm_storeu_si128(sl.as_mut_ptr() as *mut __m128i, slots) };
         // hits: the indices of the touching ones among k..k + 4, packed
@@ -452,7 +470,7 @@ unsafe fn pass1_avx2(
         // SAFETY: four u16 entries, checked by the slice above
         unsafe { std::ptr::write_unaligned(h.as_mut_ptr() as *mut u64, idx) };
         nh += bits.count_ones() as usize;
-        if clears_spring {
+        if clears_spring && ended != 0 {
             // the touch mask of each of the 12 components of 4 springs
             let m = _mm256_castpd_si256(touch);
             let masks = [
@@ -1259,7 +1277,21 @@ mod tests {
         /// without the AVX2 data movement, as compiled for the baseline).
         fn run(&self, path: Option<KernelPath>, mode: SpringMode) -> Bits {
             let n = self.pairs.len();
-            let (mut springs, mut hist) = (self.springs.clone(), self.hist.clone());
+            self.run_from(path, mode, &self.springs, &vec![12345u32; n], false)
+        }
+
+        /// [`Case::run`] from the springs and slots given, with
+        /// [`Chunk::prev_slots`] as given.
+        fn run_from(
+            &self,
+            path: Option<KernelPath>,
+            mode: SpringMode,
+            springs: &[DVec3],
+            slot: &[u32],
+            prev_slots: bool,
+        ) -> Bits {
+            let n = self.pairs.len();
+            let (mut springs, mut hist) = (springs.to_vec(), self.hist.clone());
             // outputs and slots start as garbage: every one read is written
             let mut out = vec![
                 PairOut {
@@ -1268,7 +1300,7 @@ mod tests {
                 };
                 n
             ];
-            let mut slot = vec![12345u32; n];
+            let mut slot = slot.to_vec();
             let p = self.kinematics();
             let mut packed = Packed::default();
             packed.fill(&p);
@@ -1284,6 +1316,7 @@ mod tests {
                 out: &mut out,
                 slot: &mut slot,
                 base: 77,
+                prev_slots,
                 hist: if verlet { &mut [] } else { &mut hist },
             };
             let law = HmParams {
@@ -1307,6 +1340,24 @@ mod tests {
         }
     }
 
+    /// The vectorised paths this CPU has.
+    fn lane_paths() -> Vec<KernelPath> {
+        [KernelPath::Avx2, KernelPath::Avx512]
+            .into_iter()
+            .filter(|p| p.available())
+            .collect()
+    }
+
+    /// Trial `trial`'s chunk length: every length below `every`, then
+    /// random lengths up to the largest chunk.
+    fn chunk_len(trial: usize, every: usize, rng: &mut Rng) -> usize {
+        if trial < every {
+            trial
+        } else {
+            (rng.u() % (MAX_CHUNK as u64 + 1)) as usize
+        }
+    }
+
     /// Every vectorised path available here gives the bits of the 2-lane
     /// path for random chunks of every length from 0 to 79 (the 4-candidate
     /// groups of the AVX2 pass 1 with each tail, full and partial batches)
@@ -1315,10 +1366,7 @@ mod tests {
     #[test]
     fn every_lane_path_gives_the_two_lane_paths_bits_on_random_chunks() {
         let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
-        let paths: Vec<KernelPath> = [KernelPath::Avx2, KernelPath::Avx512]
-            .into_iter()
-            .filter(|p| p.available())
-            .collect();
+        let paths = lane_paths();
         let modes = [
             SpringMode::Verlet(1e-4),
             SpringMode::Rk4First,
@@ -1327,11 +1375,7 @@ mod tests {
         ];
         let (mut hits, mut candidates) = (0, 0);
         for trial in 0..240 {
-            let n = if trial < 80 {
-                trial
-            } else {
-                (rng.u() % (MAX_CHUNK as u64 + 1)) as usize
-            };
+            let n = chunk_len(trial, 80, &mut rng);
             let case = Case::new(&mut rng, n);
             for mode in modes {
                 let reference = case.run(Some(KernelPath::Portable), mode);
@@ -1354,5 +1398,53 @@ mod tests {
             hits > candidates / 10 && hits < candidates * 9 / 10,
             "{hits} of {candidates}"
         );
+    }
+
+    /// A Verlet evaluation after a Verlet evaluation of the same chunk
+    /// (`Chunk::prev_slots`, the springs of the pairs apart zero) gives
+    /// the bits of one that clears every pair apart's spring, on every
+    /// path, when grains have moved in between so that pairs separate,
+    /// meet and stay in contact.
+    #[test]
+    fn the_last_slots_clear_the_springs_of_the_contacts_that_ended() {
+        let mut rng = Rng(0x2545_F491_4F6C_DD1D);
+        let paths = lane_paths();
+        let mode = SpringMode::Verlet(1e-4);
+        let (mut ended, mut kept) = (0, 0);
+        for trial in 0..120 {
+            let n = chunk_len(trial, 40, &mut rng);
+            let mut case = Case::new(&mut rng, n);
+            let first = case.run(Some(KernelPath::Portable), mode);
+            let (springs, slots) = (&first.2, first.4.clone());
+            let springs: Vec<DVec3> = springs
+                .chunks(3)
+                .map(|c| {
+                    DVec3::new(
+                        f64::from_bits(c[0]),
+                        f64::from_bits(c[1]),
+                        f64::from_bits(c[2]),
+                    )
+                })
+                .collect();
+            // every grain moved by up to a tenth of the case's radii
+            for x in case.pos.iter_mut() {
+                *x += rng.v3(0.1, -0.05);
+            }
+            let reference =
+                case.run_from(Some(KernelPath::Portable), mode, &springs, &slots, false);
+            for &path in &paths {
+                assert!(
+                    reference == case.run_from(Some(path), mode, &springs, &slots, true),
+                    "{path:?}, trial {trial}, {n} pairs"
+                );
+            }
+            for (k, &s) in slots.iter().enumerate() {
+                let now = reference.4[k];
+                ended += (s != 0 && now == 0) as usize;
+                kept += (s != 0 && now != 0) as usize;
+            }
+        }
+        // contacts ended and contacts kept, in numbers
+        assert!(ended > 100 && kept > 100, "{ended} ended, {kept} kept");
     }
 }

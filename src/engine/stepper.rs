@@ -61,6 +61,14 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     pub(crate) out: Vec<PairOut>,
     /// Where pair k's output is in `out` (0 while it does not touch).
     pub(crate) slot: Vec<u32>,
+    /// Set after a Verlet evaluation on the AVX2 or AVX-512 path: every
+    /// pair whose `slot` is 0 has a zero spring. Holds the list's build
+    /// count and the springs' address and length at that evaluation, so
+    /// that a rebuild, another state's springs or an RK4 stage (which sets
+    /// it to `None`) end it; the next Verlet evaluation's pass 1 then
+    /// clears only the springs of the pairs that touched at the last one
+    /// and no longer do (`kernel::Chunk::prev_slots`).
+    pub(crate) zero_apart: Option<(u64, usize, usize)>,
     /// The grains' state as 32-byte records, copied at each force
     /// evaluation for the AVX2 path (`kernel::Packed`).
     pub(crate) packed: crate::engine::kernel::Packed,
@@ -200,6 +208,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             nl: NeighborList::default(),
             out: vec![PairOut::default()],
             slot: Vec::new(),
+            zero_apart: None,
             packed: Default::default(),
             rk_pairs: Vec::new(),
             rk_wall: vec![Rk4Hist::default(); n],
