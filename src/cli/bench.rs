@@ -107,13 +107,13 @@ pub fn run(a: BenchArgs) -> Result<()> {
                     }
                     let stats = stp.step(&mut st);
                     tracing::info!(
-                        pairs = stp.nl.pairs.len(),
+                        pairs = stp.nl.pairs().len(),
                         contacts = stats.contacts,
                         "neighbour list"
                     );
                     eprintln!(
                         "  {} candidate pairs, {} contacts, pair kernel {} (BEDLOAD_KERNEL to force one)",
-                        stp.nl.pairs.len(),
+                        stp.nl.pairs().len(),
                         stats.contacts,
                         stp.kernel.name()
                     );

@@ -315,7 +315,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         self.roll_out
             .par_iter_mut()
             .zip(springs.par_iter_mut())
-            .zip(nl.pairs.par_iter().zip(nl.coeffs.par_iter()))
+            .zip(nl.pairs().par_iter().zip(nl.coeffs.par_iter()))
             .zip(self.slot.par_iter())
             .with_min_len(1024)
             .for_each(|(((m, sp), (p, co)), &slot)| {
@@ -364,7 +364,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         let fresh = std::mem::replace(&mut self.packed.fresh, false);
         // every pair has its coefficients, spring, slot and output (the
         // zips below would stop at the shortest)
-        let np = self.nl.pairs.len();
+        let np = self.nl.pairs().len();
         assert!(
             self.nl.coeffs.len() == np
                 && springs.len() == np
@@ -393,18 +393,18 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             }
             let packed = &self.packed;
             // out[0] is the slot of zeros; chunk c's outputs start at 1 + c CHUNK
+            let all = self.nl.checked_pairs(k.pos.len());
             let chunks = self
                 .nl
-                .pairs
+                .coeffs
                 .par_chunks(CHUNK)
-                .zip(self.nl.coeffs.par_chunks(CHUNK))
                 .zip(springs.par_chunks_mut(CHUNK))
                 .zip(self.out[1..].par_chunks_mut(CHUNK))
                 .zip(self.slot.par_chunks_mut(CHUNK))
                 .enumerate();
-            let run = |ci: usize, (pairs, coeffs), springs, out, slot: &mut [u32], hist| {
+            let run = |ci: usize, coeffs, springs, out, slot: &mut [u32], hist| {
                 let c = kernel::Chunk {
-                    pairs,
+                    pairs: all.chunk(ci, CHUNK),
                     coeffs,
                     images,
                     packed,
@@ -437,7 +437,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // the scalar kernel: pair k's output in slot k + 1
         let (law, nl, k_) = (&self.contact, &self.nl, k);
         let pairs = nl
-            .pairs
+            .pairs()
             .par_iter()
             .zip(nl.coeffs.par_iter())
             .zip(springs.par_iter_mut())

@@ -52,7 +52,7 @@
 //! apart on every path.
 
 use crate::engine::forces::{Kinematics, PairOut, Rk4Hist, SpringMode};
-use crate::engine::neighbor::{Pair, IMAGES};
+use crate::engine::neighbor::{Pair, Pairs, IMAGES};
 use crate::laws::contact::PairCoeffs;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -204,7 +204,9 @@ pub struct HmParams {
 /// A chunk of pairs: the candidates and their coefficients, and their
 /// outputs.
 pub(crate) struct Chunk<'a> {
-    pub pairs: &'a [Pair],
+    /// The candidates, their grain indices below a bound checked against
+    /// the grain arrays' length once per chunk.
+    pub pairs: Pairs<'a>,
     /// The law's coefficients of each pair (read for the touching ones).
     pub coeffs: &'a [PairCoeffs],
     /// The shifts of the periodic images (`NeighborList::images`), m.
@@ -408,7 +410,9 @@ unsafe fn pass1_avx2(
         clears_acc,
     } = Pass1::of(c, mode);
     let np = c.packed.pos.len();
-    assert!(np == p.pos.len());
+    // every pair's grains are below the bound: the records are read
+    // without a check each
+    assert!(np == p.pos.len() && c.pairs.grains() <= np);
     let grain = c.packed.pos.as_ptr() as *const f64;
     let image = c.images4.as_ptr() as *const f64;
     let (pre, lanes, compress) = &TABLES;
@@ -419,9 +423,9 @@ unsafe fn pass1_avx2(
         for (q, vq) in v.iter_mut().enumerate() {
             let pr = c.pairs[k + q];
             let (i, j) = (pr.i as usize, pr.j as usize);
-            assert!(i < np && j < np);
-            // SAFETY: i, j < np, the records are 32-byte aligned, the image
-            // code is masked into the table
+            // SAFETY: i, j < c.pairs.grains() <= np (checked above), the
+            // records are 32-byte aligned, the image code is masked into
+            // the table
             let (a, b, s) = unsafe {
                 (
                     _mm256_load_pd(grain.add(4 * i)),
@@ -761,7 +765,9 @@ impl<const L: usize> Batch<L> {
         let np = c.pairs.len();
         let pair_ok = c.springs.len() == np && c.coeffs.len() == np && (!rk || c.hist.len() == np);
         assert!(pair_ok && idx.iter().all(|&k| k < np));
-        let ok = p.vel.len() == n && p.omega.len() == n;
+        // every pair's grains are below the bound (so each lane's i and j
+        // are < n without a check each)
+        let ok = p.vel.len() == n && p.omega.len() == n && c.pairs.grains() <= n;
         assert!(ok);
         let (xp, vp, wp) = (
             pk.pos.as_ptr() as *const f64,
@@ -784,13 +790,13 @@ impl<const L: usize> Batch<L> {
             for q in 0..4 {
                 let k = idx[4 * g + q];
                 // SAFETY: k < np (checked above), the length of the pairs,
-                // coefficients and springs; i, j < n checked below; the
+                // coefficients and springs; i, j < c.pairs.grains() <= n
+                // (checked above); the
                 // records are 32-byte aligned; the image code is masked
                 // into the table; a spring is 3 f64, read as 2 + 1
                 unsafe {
                     let pr = *c.pairs.get_unchecked(k);
                     let (i, j) = (pr.i as usize, pr.j as usize);
-                    assert!(i < n && j < n);
                     let a = _mm256_load_pd(xp.add(4 * i));
                     let b = _mm256_load_pd(xp.add(4 * j));
                     let s = _mm256_load_pd(img.add(4 * (pr.image as usize & (IMAGES - 1))));
@@ -1307,7 +1313,7 @@ mod tests {
             let images4 = P4::images(&self.images);
             let verlet = matches!(mode, SpringMode::Verlet(_));
             let c = Chunk {
-                pairs: &self.pairs,
+                pairs: Pairs::new(&self.pairs, self.pos.len()),
                 coeffs: &self.coeffs,
                 images: &self.images,
                 packed: &packed,

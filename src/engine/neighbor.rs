@@ -41,6 +41,52 @@ impl Pair {
     }
 }
 
+/// Candidate pairs whose grain indices are all below [`Pairs::grains`]
+/// (checked where the value is made: by a scan, [`Pairs::new`], or at the
+/// list's build, [`NeighborList::checked_pairs`]), so that a kernel
+/// checks its grain arrays' length once instead of each pair's indices.
+/// Dereferences to the slice.
+#[derive(Debug, Clone, Copy)]
+pub struct Pairs<'a> {
+    list: &'a [Pair],
+    grains: usize,
+}
+
+impl<'a> Pairs<'a> {
+    /// `list`, its indices checked to be below `grains`.
+    pub fn new(list: &'a [Pair], grains: usize) -> Self {
+        assert!(
+            list.iter()
+                .all(|p| (p.i as usize) < grains && (p.j as usize) < grains),
+            "a pair's grain index is not below {grains}"
+        );
+        Pairs { list, grains }
+    }
+
+    /// Every pair's i and j are below this.
+    pub fn grains(&self) -> usize {
+        self.grains
+    }
+
+    /// Pairs `k * size .. (k + 1) * size` (up to the end): chunk `k` of
+    /// `par_chunks(size)`.
+    pub fn chunk(&self, k: usize, size: usize) -> Pairs<'a> {
+        let n = self.list.len();
+        let start = (k * size).min(n);
+        Pairs {
+            list: &self.list[start..(start + size).min(n)],
+            grains: self.grains,
+        }
+    }
+}
+
+impl std::ops::Deref for Pairs<'_> {
+    type Target = [Pair];
+    fn deref(&self) -> &[Pair] {
+        self.list
+    }
+}
+
 impl Default for Pair {
     /// Particles 0 and 0 with no periodic shift.
     fn default() -> Self {
@@ -85,8 +131,11 @@ pub const NONE: u32 = u32::MAX;
 /// Verlet list and the cell grid that builds it.
 #[derive(Debug, Default)]
 pub struct NeighborList {
-    /// Candidate pairs sorted by (i, j).
-    pub pairs: Vec<Pair>,
+    /// Candidate pairs sorted by (i, j) ([`NeighborList::pairs`]).
+    pairs: Vec<Pair>,
+    /// One more than the largest grain index of `pairs` (0 for none),
+    /// found at the build.
+    grains: usize,
     /// Stiffness and damping of each pair of `pairs` (same index).
     pub coeffs: Vec<PairCoeffs>,
     /// The shifts of the periodic images, m ([`image_table`]).
@@ -170,6 +219,24 @@ impl NeighborList {
         p.shift(&self.images)
     }
 
+    /// Candidate pairs sorted by (i, j), i < j.
+    pub fn pairs(&self) -> &[Pair] {
+        &self.pairs
+    }
+
+    /// [`NeighborList::pairs`] with the bound of their grain indices found
+    /// at the build, for `n` grains (checked: the bound is at most `n`).
+    pub fn checked_pairs(&self, n: usize) -> Pairs<'_> {
+        assert!(
+            self.grains <= n,
+            "the neighbour list was built for more grains"
+        );
+        Pairs {
+            list: &self.pairs,
+            grains: self.grains,
+        }
+    }
+
     /// The pair indices by their second particle (see `rev_start`): a
     /// permutation of the pair indices of the last build.
     pub fn rev(&self) -> &[u32] {
@@ -203,6 +270,12 @@ impl NeighborList {
         self.bin(pos, &grid);
         self.images = image_table(geo.lx, geo.ly);
         self.pairs = self.candidate_pairs(pos, radius, fixed, geo, &grid);
+        self.grains = self
+            .pairs
+            .iter()
+            .map(|p| p.i.max(p.j) as usize + 1)
+            .max()
+            .unwrap_or(0);
         self.coeffs.clear();
         self.coeffs.par_extend(
             self.pairs
@@ -514,7 +587,7 @@ mod tests {
         let mut nl = NeighborList::default();
         nl.rebuild(&pos, &radius, &fixed, &geo, &|_, _| PairCoeffs::default());
         assert_eq!(std::mem::size_of::<Pair>(), 12);
-        assert_eq!(nl.coeffs.len(), nl.pairs.len());
+        assert_eq!(nl.coeffs.len(), nl.pairs().len());
         let cut = 2.0 * r + skin;
         let mut brute = Vec::new();
         for i in 0..n {
@@ -530,11 +603,25 @@ mod tests {
             }
         }
         let found: Vec<(u32, u32, DVec3)> =
-            nl.pairs.iter().map(|p| (p.i, p.j, nl.shift(p))).collect();
+            nl.pairs().iter().map(|p| (p.i, p.j, nl.shift(p))).collect();
         assert_eq!(found, brute);
         assert!(brute.len() >= 3 * n, "{} pairs", brute.len());
         // pairs across both periodic edges at once are among them
         assert!(brute.iter().any(|p| p.2.x != 0.0 && p.2.y != 0.0));
+        // the bound of the grain indices: the last grain is in a pair
+        let checked = nl.checked_pairs(n);
+        assert_eq!(checked.grains(), n);
+        assert_eq!(checked.chunk(1, 50).len(), 50.min(brute.len() - 50));
+        assert_eq!(checked.chunk(1, 50)[0], nl.pairs()[50]);
+        let fewer = std::panic::catch_unwind(|| nl.checked_pairs(n - 1).grains());
+        assert!(fewer.is_err(), "a list for {n} grains taken for {}", n - 1);
+        let bad = [Pair {
+            i: 0,
+            j: 3,
+            image: 4,
+        }];
+        assert_eq!(Pairs::new(&bad, 4).grains(), 4);
+        assert!(std::panic::catch_unwind(|| Pairs::new(&bad, 3).grains()).is_err());
     }
 
     /// Slabs one cell thick across the longer side come in order along it,

@@ -345,16 +345,17 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 .rebuild(&state.pos, &state.radius, &state.fixed, &geo, &coeffs);
             state
                 .contacts
-                .rekey(self.nl.pairs.iter().map(|p| (p.i, p.j)));
-            self.out.resize(self.nl.pairs.len() + 1, PairOut::default());
-            self.slot.resize(self.nl.pairs.len(), 0);
+                .rekey(self.nl.pairs().iter().map(|p| (p.i, p.j)));
+            self.out
+                .resize(self.nl.pairs().len() + 1, PairOut::default());
+            self.slot.resize(self.nl.pairs().len(), 0);
             self.rk_pairs
-                .resize(self.nl.pairs.len(), Rk4Hist::default());
+                .resize(self.nl.pairs().len(), Rk4Hist::default());
             if self.rolling.is_some() {
-                self.roll_out.resize(self.nl.pairs.len(), DVec3::ZERO);
+                self.roll_out.resize(self.nl.pairs().len(), DVec3::ZERO);
                 state
                     .rolling
-                    .rekey(self.nl.pairs.iter().map(|p| (p.i, p.j)));
+                    .rekey(self.nl.pairs().iter().map(|p| (p.i, p.j)));
             }
             self.force_rebuild = false;
         }
@@ -602,7 +603,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
     /// Find the pair (or wall contact) with the largest overlap, for diagnostics.
     pub fn worst_overlap(&self, state: &State) -> (usize, Option<usize>, f64) {
         let mut best = (0, None, f64::NEG_INFINITY);
-        for p in &self.nl.pairs {
+        for p in self.nl.pairs() {
             let (i, j) = (p.i as usize, p.j as usize);
             let d = (state.pos[i] - (state.pos[j] + self.nl.shift(p))).length();
             let ov = state.radius[i] + state.radius[j] - d;
