@@ -627,11 +627,18 @@ struct Batch<const L: usize> {
     spring: [[f64; L]; 3],
     prev: [[f64; L]; 3],
     // intermediates of `compute`: the unit normal, the overlap's square
-    // and fourth roots, the normal relative velocity
+    // and fourth roots, the normal relative velocity; the normal force,
+    // the tangential stiffness and damping at this overlap, whether the
+    // contact slips and the Coulomb cap's scale
     n: [[f64; L]; 3],
     sqd: [f64; L],
     qd: [f64; L],
     vn: [f64; L],
+    fn_mag: [f64; L],
+    kt_d: [f64; L],
+    et_d: [f64; L],
+    slip: [bool; L],
+    scale: [f64; L],
     // outputs
     delta: [f64; L],
     force: [[f64; L]; 3],
@@ -660,6 +667,11 @@ impl<const L: usize> Batch<L> {
             sqd: [0.0; L],
             qd: [0.0; L],
             vn: [0.0; L],
+            fn_mag: [0.0; L],
+            kt_d: [0.0; L],
+            et_d: [0.0; L],
+            slip: [false; L],
+            scale: [0.0; L],
             delta: [0.0; L],
             force: z,
             lever: z,
@@ -892,10 +904,12 @@ impl<const L: usize> Batch<L> {
     /// The contact of every lane: the operations of the scalar kernel, in
     /// its order, with its branches as selects.
     ///
-    /// Written as three loops over the lanes (the geometry; the relative
-    /// velocity and the spring's rotation; the law), their intermediates
-    /// kept in the batch: a lane's operations and their order are those of
-    /// one loop, but each loop's body is short enough for the CPU to run
+    /// Written as four loops over the lanes (the geometry; the relative
+    /// velocity and the spring's rotation; the law's forces and the
+    /// Coulomb cap's scale; the cap where a contact slips), their
+    /// intermediates kept in the batch: a lane's operations and their
+    /// order are those of one loop, but each loop's body is short enough
+    /// for the CPU to run
     /// the iterations of several 4-lane vectors at once, so that the
     /// latencies of the square roots and divisions on one lane's chain
     /// overlap with the others' (one loop's body, about 230 instructions
@@ -969,11 +983,11 @@ impl<const L: usize> Batch<L> {
             self.s_out[1][l] = iy;
             self.s_out[2][l] = iz;
         }
-        // the law (laws::contact::HertzMindlin)
+        // the law (laws::contact::HertzMindlin): the forces and the
+        // Coulomb cap's scale
         for l in 0..L {
-            let (nx, ny, nz) = (self.n[0][l], self.n[1][l], self.n[2][l]);
             let (tx, ty, tz) = (self.vt[0][l], self.vt[1][l], self.vt[2][l]);
-            let (mut ix, mut iy, mut iz) = (self.s_out[0][l], self.s_out[1][l], self.s_out[2][l]);
+            let (ix, iy, iz) = (self.s_out[0][l], self.s_out[1][l], self.s_out[2][l]);
             let (delta, sqd, qd, vn) = (self.delta[l], self.sqd[l], self.qd[l], self.vn[l]);
             let mut fn_mag = self.kn[l] * delta * sqd - self.en[l] * qd * vn;
             if law.no_attraction && fn_mag < 0.0 {
@@ -981,13 +995,29 @@ impl<const L: usize> Batch<L> {
             }
             let kt = self.kt[l] * sqd;
             let et = self.et[l] * qd;
-            let mut fx = -kt * ix - et * tx;
-            let mut fy = -kt * iy - et * ty;
-            let mut fz = -kt * iz - et * tz;
+            self.fn_mag[l] = fn_mag;
+            self.kt_d[l] = kt;
+            self.et_d[l] = et;
+            let fx = -kt * ix - et * tx;
+            let fy = -kt * iy - et * ty;
+            let fz = -kt * iz - et * tz;
+            self.force[0][l] = fx;
+            self.force[1][l] = fy;
+            self.force[2][l] = fz;
             let cap = law.mu * fn_mag.abs();
             let ft2 = (fx * fx) + (fy * fy) + (fz * fz);
-            let slip = ft2 > cap * cap;
-            let scale = cap / ft2.sqrt();
+            self.slip[l] = ft2 > cap * cap;
+            self.scale[l] = cap / ft2.sqrt();
+        }
+        // the cap where the contact slips (the spring set back to the
+        // capped force), and the outputs
+        for l in 0..L {
+            let (nx, ny, nz) = (self.n[0][l], self.n[1][l], self.n[2][l]);
+            let (tx, ty, tz) = (self.vt[0][l], self.vt[1][l], self.vt[2][l]);
+            let (mut ix, mut iy, mut iz) = (self.s_out[0][l], self.s_out[1][l], self.s_out[2][l]);
+            let (mut fx, mut fy, mut fz) = (self.force[0][l], self.force[1][l], self.force[2][l]);
+            let (fn_mag, kt, et) = (self.fn_mag[l], self.kt_d[l], self.et_d[l]);
+            let (slip, scale) = (self.slip[l], self.scale[l]);
             let (cx, cy, cz) = (fx * scale, fy * scale, fz * scale);
             let (ox, oy, oz) = (
                 -(cx + et * tx) / kt,
