@@ -125,6 +125,22 @@ pub fn image_table(lx: f64, ly: f64) -> [DVec3; IMAGES] {
     t
 }
 
+/// The squared displacement from its position at the last build past
+/// which a particle forces a rebuild: half the skin `skin` (m), squared
+/// (m^2).
+#[inline(always)]
+pub fn rebuild_limit2(skin: f64) -> f64 {
+    0.25 * skin * skin
+}
+
+/// Whether a particle at `p` (m) has moved more than `sqrt(lim2)` from its
+/// position `r` at the last build (`lim2` from [`rebuild_limit2`]): the
+/// rebuild test of [`NeighborList::needs_rebuild`] and of the Verlet drift.
+#[inline(always)]
+pub fn moved_past(p: DVec3, r: DVec3, lim2: f64) -> bool {
+    (p - r).length_squared() > lim2
+}
+
 /// No upstream neighbour.
 pub const NONE: u32 = u32::MAX;
 
@@ -248,11 +264,11 @@ impl NeighborList {
         if self.ref_pos.len() != pos.len() {
             return true;
         }
-        let lim = 0.25 * skin * skin;
+        let lim = rebuild_limit2(skin);
         pos.par_iter()
             .zip(self.ref_pos.par_iter())
             .with_min_len(1024)
-            .any(|(p, r)| (*p - *r).length_squared() > lim)
+            .any(|(p, r)| moved_past(*p, *r, lim))
     }
 
     /// Rebuild the list. `pos` must already be wrapped into the box.

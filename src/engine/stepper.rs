@@ -23,7 +23,7 @@ use crate::engine::fluid::{FluidForcing, LogLawFlow};
 use crate::engine::forces::{half_kick, select, Motion, PairOut, Rk4Hist, SpringMode};
 use crate::engine::forcing::{Forcing, ParticleConstants};
 use crate::engine::kernel::{KernelPath, P4};
-use crate::engine::neighbor::{Geometry, NeighborList};
+use crate::engine::neighbor::{self, Geometry, NeighborList};
 pub use crate::engine::stage::{Stage, StageTimes, StepStats};
 use crate::engine::state::State;
 use crate::laws::contact::{ContactModel, Epsd, HertzMindlin, Material, PairCoeffs};
@@ -437,7 +437,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         let n = state.len();
         let (radius, ref_pos) = (&state.radius, &self.nl.ref_pos);
         let listed = ref_pos.len() == n;
-        let lim = 0.25 * self.skin * self.skin;
+        let lim = neighbor::rebuild_limit2(self.skin);
         let packed = &mut self.packed.pos;
         packed.resize(n, P4::default());
         let moved = state
@@ -456,7 +456,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     *p += dt * *v;
                 }
                 *pk = P4([p.x, p.y, p.z, radius[k]]);
-                listed && (*p - ref_pos[k]).length_squared() > lim
+                listed && neighbor::moved_past(*p, ref_pos[k], lim)
             })
             .reduce(|| !listed, |a, b| a | b);
         self.packed.fresh = true;
