@@ -124,6 +124,73 @@ fn shielding_factor_limits() {
     assert!((shielding_factor(1.0, 0.002) - 1.0).abs() < 1e-12);
 }
 
+/// The shielding factor skips the erf where it is negative (the clamp's
+/// +0): the bits of `erf(x).clamp(0, 1)` for every argument, at the
+/// threshold -2^-28 and around it, over the ranges of musl's erf (0.84375,
+/// 1.25, 6), with signed zeros, and for gaps and protrusions at random.
+#[test]
+fn shielding_factor_has_the_bits_of_the_clamped_erf() {
+    let reference = |l_d: f64, h_p: f64| {
+        if h_p <= 0.0 {
+            1.0
+        } else {
+            libm::erf((l_d - h_p) / (5.0 * h_p)).clamp(0.0, 1.0)
+        }
+    };
+    let same = |l_d: f64, h_p: f64| {
+        let (a, b) = (shielding_factor(l_d, h_p), reference(l_d, h_p));
+        assert!(
+            a.to_bits() == b.to_bits(),
+            "l_d {l_d:e}, h_p {h_p:e}: {a:e} against {b:e}"
+        );
+    };
+    // x = (l_d - h_p) / (5 h_p) close to t (to the rounding of l_d, whose
+    // ulp makes x a multiple of about 4e-17), for protrusions of any scale
+    let t28 = 2f64.powi(-28);
+    for h in [0.2, 2f64.powi(-70), 2f64.powi(-1000)] {
+        for t in [
+            0.0,
+            t28,
+            -t28,
+            2.0 * t28,
+            -2.0 * t28,
+            0.5 * t28,
+            -0.5 * t28,
+            1e-12,
+            -1e-12,
+            1e-20,
+            -1e-20,
+            0.84375,
+            -0.84375,
+            1.25,
+            -1.25,
+            6.0,
+            -6.0,
+            30.0,
+            -30.0,
+            -1e9,
+        ] {
+            for u in [t, t * (1.0 + f64::EPSILON), t * (1.0 - f64::EPSILON)] {
+                same(h + 5.0 * h * u, h);
+                same(u, 0.0);
+            }
+        }
+    }
+    let mut z = 12345u64;
+    let mut next = || {
+        z = z
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for _ in 0..200_000 {
+        let h_p = 0.01 * (next() - 0.2);
+        let l_d = 0.02 * (next() - 0.1);
+        same(l_d, h_p);
+        same(h_p * (1.0 + 5.0 * 8.0 * (next() - 0.5)), h_p);
+    }
+}
+
 #[test]
 fn shielded_sphere_feels_less_drag_in_a_run() {
     // Two spheres on a fixed line; the upstream one protrudes: the downstream

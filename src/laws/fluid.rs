@@ -28,15 +28,26 @@ pub fn drag_force(u_rel: DVec3, d: f64, rho_f: f64, nu: f64) -> DVec3 {
     0.5 * rho_f * area * (24.0 * nu / d + 4.0 * (nu * u / d).sqrt() + 0.4 * u) * u_rel
 }
 
+/// The arguments at or below which musl's `erf` (libm's) is negative, not
+/// -0: `x (1 + r/s)` with `|r/s| < 0.13` for `-0.84375 < x <= -2^-28`,
+/// `-(1 - erfc(|x|))` below.
+const ERF_NEGATIVE: f64 = -3.725290298461914e-9; // -2^-28
+
 /// Schmeeckle-Nelson shielding factor for streamwise gap `l_d` (m) and
 /// protrusion of the upstream particle's top above this one's `h_p` (m):
 /// 1 when `h_p <= 0`, else `erf((l_d - h_p)/(5 h_p))` clamped to [0, 1].
 #[inline(always)]
 pub fn shielding_factor(l_d: f64, h_p: f64) -> f64 {
     if h_p <= 0.0 {
-        1.0
+        return 1.0;
+    }
+    let x = (l_d - h_p) / (5.0 * h_p);
+    if x <= ERF_NEGATIVE {
+        // erf(x) < 0 here, which the clamp makes +0: the same bits
+        // without the call (a third of the calls in a settled bed)
+        0.0
     } else {
-        libm::erf((l_d - h_p) / (5.0 * h_p)).clamp(0.0, 1.0)
+        libm::erf(x).clamp(0.0, 1.0)
     }
 }
 
