@@ -30,7 +30,7 @@ use rayon::prelude::*;
 use std::time::Instant;
 
 /// How a force evaluation advances the tangential springs.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 pub(crate) enum SpringMode {
     /// Verlet: s = rotate(s) + v_t dt, then Coulomb reset.
     Verlet(f64),
@@ -378,8 +378,18 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // on the same list and springs
         let print = (self.nl.builds, springs.as_ptr() as usize, np);
         let verlet = matches!(mode, SpringMode::Verlet(_));
-        let prev_slots = verlet && self.zero_apart == Some(print);
+        // and the previous tangential velocities of the pairs apart at the
+        // last RK4 stage (`Stepper::rk_apart`): a later stage after it
+        let rk_print = (self.nl.builds, np);
+        let prev_slots = match mode {
+            SpringMode::Verlet(_) => self.zero_apart == Some(print),
+            SpringMode::Rk4First => false,
+            SpringMode::Rk4Stage(..) => self.rk_apart == Some(rk_print),
+        };
         self.zero_apart = None;
+        // every path clears the previous tangential velocity of every pair
+        // apart at an RK4 stage and writes every pair's slot
+        self.rk_apart = (!verlet).then_some(rk_print);
         if let (Some((mu, no_attraction)), true) =
             (self.contact.paper_law(), self.kernel != KernelPath::Scalar)
         {

@@ -225,12 +225,14 @@ pub(crate) struct Chunk<'a> {
     pub slot: &'a mut [u32],
     /// Index of `out[0]` in the whole output buffer.
     pub base: u32,
-    /// `slot` holds the slots of the last evaluation, and the spring of
-    /// every pair apart at it is zero (`Stepper::zero_apart`): the AVX2
-    /// pass 1 of a Verlet evaluation then clears the springs only of the
-    /// pairs that touched at the last evaluation and no longer do (the
-    /// others apart are zero already), the same bits without rewriting
-    /// the springs of every block. The 2-lane path ignores it.
+    /// `slot` holds the slots of the last evaluation, and what this
+    /// evaluation clears for a pair apart is zero for every pair apart at
+    /// it: a Verlet evaluation's spring (`Stepper::zero_apart`), a later
+    /// RK4 stage's previous tangential velocity (`Stepper::rk_apart`). The
+    /// AVX2 pass 1 then clears them only for the pairs that touched at the
+    /// last evaluation and no longer do (the others apart are zero
+    /// already), the same bits without rewriting every block's. The 2-lane
+    /// path ignores it.
     pub prev_slots: bool,
     /// RK4 history (empty for Verlet).
     pub hist: &'a mut [Rk4Hist],
@@ -499,10 +501,17 @@ unsafe fn pass1_avx2(
             if clears_acc {
                 c.hist[k..k + 4].fill(Rk4Hist::default());
             } else {
-                for l in 0..4 {
-                    if bits & (1 << l) == 0 {
-                        c.hist[k + l].vt_prev = DVec3::ZERO;
-                    }
+                // a later stage: the previous tangential velocity of each
+                // pair apart is zero (with `prev_slots` only those of the
+                // pairs that touched at the last stage need clearing)
+                let mut clear = if c.prev_slots {
+                    ended
+                } else {
+                    !(bits as i32) & 0xF
+                };
+                while clear != 0 {
+                    c.hist[k + clear.trailing_zeros() as usize].vt_prev = DVec3::ZERO;
+                    clear &= clear - 1;
                 }
             }
         }
@@ -1313,21 +1322,23 @@ mod tests {
         /// without the AVX2 data movement, as compiled for the baseline).
         fn run(&self, path: Option<KernelPath>, mode: SpringMode) -> Bits {
             let n = self.pairs.len();
-            self.run_from(path, mode, &self.springs, &vec![12345u32; n], false)
+            let (springs, hist) = (&self.springs, &self.hist);
+            self.run_from(path, mode, springs, hist, &vec![12345u32; n], false)
         }
 
-        /// [`Case::run`] from the springs and slots given, with
-        /// [`Chunk::prev_slots`] as given.
+        /// [`Case::run`] from the springs, RK4 history and slots given,
+        /// with [`Chunk::prev_slots`] as given.
         fn run_from(
             &self,
             path: Option<KernelPath>,
             mode: SpringMode,
             springs: &[DVec3],
+            hist: &[Rk4Hist],
             slot: &[u32],
             prev_slots: bool,
         ) -> Bits {
             let n = self.pairs.len();
-            let (mut springs, mut hist) = (springs.to_vec(), self.hist.clone());
+            let (mut springs, mut hist) = (springs.to_vec(), hist.to_vec());
             // outputs and slots start as garbage: every one read is written
             let mut out = vec![
                 PairOut {
@@ -1437,41 +1448,62 @@ mod tests {
     }
 
     /// A Verlet evaluation after a Verlet evaluation of the same chunk
-    /// (`Chunk::prev_slots`, the springs of the pairs apart zero) gives
-    /// the bits of one that clears every pair apart's spring, on every
-    /// path, when grains have moved in between so that pairs separate,
-    /// meet and stay in contact.
+    /// (`Chunk::prev_slots`, the springs of the pairs apart zero), and a
+    /// later RK4 stage after a stage (the previous tangential velocities
+    /// of the pairs apart zero), give the bits of one that clears every
+    /// pair apart's, on every path, when grains have moved in between so
+    /// that pairs separate, meet and stay in contact.
     #[test]
     fn the_last_slots_clear_the_springs_of_the_contacts_that_ended() {
         let mut rng = Rng(0x2545_F491_4F6C_DD1D);
         let paths = lane_paths();
-        let mode = SpringMode::Verlet(1e-4);
         let (mut ended, mut kept) = (0, 0);
-        for trial in 0..120 {
-            let n = chunk_len(trial, 40, &mut rng);
+        let v3 = |c: &[u64]| {
+            DVec3::new(
+                f64::from_bits(c[0]),
+                f64::from_bits(c[1]),
+                f64::from_bits(c[2]),
+            )
+        };
+        for trial in 0..240 {
+            let mode = if trial % 2 == 0 {
+                SpringMode::Verlet(1e-4)
+            } else {
+                SpringMode::Rk4Stage(5e-5, 2.0)
+            };
+            let n = chunk_len(trial / 2, 40, &mut rng);
             let mut case = Case::new(&mut rng, n);
             let first = case.run(Some(KernelPath::Portable), mode);
-            let (springs, slots) = (&first.2, first.4.clone());
-            let springs: Vec<DVec3> = springs
-                .chunks(3)
-                .map(|c| {
-                    DVec3::new(
-                        f64::from_bits(c[0]),
-                        f64::from_bits(c[1]),
-                        f64::from_bits(c[2]),
-                    )
-                })
-                .collect();
+            let slots = first.4.clone();
+            let springs: Vec<DVec3> = first.2.chunks(3).map(v3).collect();
+            let hist: Vec<Rk4Hist> = if matches!(mode, SpringMode::Verlet(_)) {
+                case.hist.clone()
+            } else {
+                first
+                    .5
+                    .chunks(6)
+                    .map(|c| Rk4Hist {
+                        vt_prev: v3(&c[..3]),
+                        vt_acc: v3(&c[3..]),
+                    })
+                    .collect()
+            };
             // every grain moved by up to a tenth of the case's radii
             for x in case.pos.iter_mut() {
                 *x += rng.v3(0.1, -0.05);
             }
-            let reference =
-                case.run_from(Some(KernelPath::Portable), mode, &springs, &slots, false);
+            let reference = case.run_from(
+                Some(KernelPath::Portable),
+                mode,
+                &springs,
+                &hist,
+                &slots,
+                false,
+            );
             for &path in &paths {
                 assert!(
-                    reference == case.run_from(Some(path), mode, &springs, &slots, true),
-                    "{path:?}, trial {trial}, {n} pairs"
+                    reference == case.run_from(Some(path), mode, &springs, &hist, &slots, true),
+                    "{path:?}, {mode:?}, trial {trial}, {n} pairs"
                 );
             }
             for (k, &s) in slots.iter().enumerate() {

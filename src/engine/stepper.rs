@@ -69,6 +69,13 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     /// clears only the springs of the pairs that touched at the last one
     /// and no longer do (`kernel::Chunk::prev_slots`).
     pub(crate) zero_apart: Option<(u64, usize, usize)>,
+    /// Set after an RK4 stage's evaluation (on any path): every pair whose
+    /// `slot` is 0 has a zero previous tangential velocity in `rk_pairs`.
+    /// Holds the list's build count and length then, so that a rebuild or
+    /// a Verlet evaluation (which sets it to `None`) end it; a later
+    /// stage's AVX2 pass 1 then clears only those of the pairs that
+    /// touched at the last stage and no longer do (`kernel::Chunk::prev_slots`).
+    pub(crate) rk_apart: Option<(u64, usize)>,
     /// The grains' state as 32-byte records, copied at each force
     /// evaluation for the AVX2 path (`kernel::Packed`).
     pub(crate) packed: crate::engine::kernel::Packed,
@@ -209,6 +216,7 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             out: vec![PairOut::default()],
             slot: Vec::new(),
             zero_apart: None,
+            rk_apart: None,
             packed: Default::default(),
             rk_pairs: Vec::new(),
             rk_wall: vec![Rk4Hist::default(); n],
