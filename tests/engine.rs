@@ -246,3 +246,44 @@ fn every_kernel_path_gives_the_same_bits_with_rolling_resistance() {
         }
     }
 }
+
+/// A signed zero in the body force (gravity `[-0, 0, -g]` gives each grain
+/// -0 in x): the scalar path's gather adds a pair apart's zeros (+0) to
+/// the grain that owns the pair, turning its -0 into +0, while the lane
+/// paths skip the pairs apart and add +0 once in their place; the other
+/// grain subtracts the zeros, which keeps its -0. Every path gives these
+/// signs.
+#[test]
+fn every_kernel_path_keeps_the_signs_of_zero_forces() {
+    let mut c = dry(IntegratorKind::Verlet);
+    c.domain.gravity = [-0.0, 0.0, -9.81];
+    // two grains 0.05 D apart along y: a candidate pair, not touching
+    let p = DVec3::new(0.05, 0.05, 0.05);
+    let pos = [p, p + DVec3::new(0.0, 1.05 * D, 0.0)];
+    let force_on = |path: KernelPath| {
+        let mut st = state(&pos, &[DVec3::ZERO; 2], &[D, D]);
+        let mut s = Stepper::from_config(&c, &st);
+        s.kernel = path;
+        s.init_forces(&mut st);
+        assert_eq!(s.nl.pairs().len(), 1, "one candidate pair");
+        st.force
+    };
+    let reference = force_on(KernelPath::Scalar);
+    let signs: Vec<bool> = reference.iter().map(|f| f.x.is_sign_negative()).collect();
+    assert!(
+        reference.iter().all(|f| f.x == 0.0) && signs.contains(&true) && signs.contains(&false),
+        "{reference:?}"
+    );
+    for path in KernelPath::ALL {
+        if path == KernelPath::Scalar || !path.available() {
+            continue;
+        }
+        let f = force_on(path);
+        let bits = |f: &[DVec3]| {
+            f.iter()
+                .map(|v| v.to_array().map(f64::to_bits))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(&f), bits(&reference), "{}", path.name());
+    }
+}
