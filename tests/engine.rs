@@ -248,11 +248,11 @@ fn every_kernel_path_gives_the_same_bits_with_rolling_resistance() {
 }
 
 /// A signed zero in the body force (gravity `[-0, 0, -g]` gives each grain
-/// -0 in x): the scalar path's gather adds a pair apart's zeros (+0) to
-/// the grain that owns the pair, turning its -0 into +0, while the lane
-/// paths skip the pairs apart and add +0 once in their place; the other
-/// grain subtracts the zeros, which keeps its -0. Every path gives these
-/// signs.
+/// -0 in x): the gather adds a pair apart's zeros (+0) to the grain that
+/// owns the pair, turning its -0 into +0; the other grain subtracts the
+/// zeros, which keeps its -0. Every path gives these signs (a gather that
+/// skipped the pairs apart would keep both -0 unless it added +0 in their
+/// place).
 #[test]
 fn every_kernel_path_keeps_the_signs_of_zero_forces() {
     let mut c = dry(IntegratorKind::Verlet);

@@ -13,13 +13,7 @@
 //! sums, in this order, its body force, its pairs as i, its pairs as j
 //! (both in the canonical (i, j) order of the list, a pair apart adding
 //! zeros), its wall contact and its drag. No floating-point reduction
-//! depends on how rayon splits the work. After a lane path's pair stage the
-//! touching pairs of a grain's row lie one after the other in the output
-//! buffer (`kernel::Chunk::next`), and the gather sums that run instead
-//! of visiting each pair: a pair apart's zeros would only turn a -0 of the
-//! body force into +0 (adding +0 changes nothing else, wherever it comes
-//! in a sum), so +0 is added once first when the row has one, and the
-//! bits are the same.
+//! depends on how rayon splits the work.
 
 use crate::engine::fluid::FluidForcing;
 use crate::engine::kernel::{self, HmParams, KernelPath};
@@ -416,13 +410,9 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 .par_chunks(CHUNK)
                 .zip(springs.par_chunks_mut(CHUNK))
                 .zip(self.out[1..].par_chunks_mut(CHUNK))
-                .zip(
-                    self.slot
-                        .par_chunks_mut(CHUNK)
-                        .zip(self.next.par_chunks_mut(CHUNK)),
-                )
+                .zip(self.slot.par_chunks_mut(CHUNK))
                 .enumerate();
-            let run = |ci: usize, coeffs, springs, out, (slot, next): (&mut [u32], _), hist| {
+            let run = |ci: usize, coeffs, springs, out, slot: &mut [u32], hist| {
                 let c = kernel::Chunk {
                     pairs: all.chunk(ci, CHUNK),
                     coeffs,
@@ -432,7 +422,6 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                     springs,
                     out,
                     slot: &mut *slot,
-                    next,
                     base: (1 + ci * CHUNK) as u32,
                     prev_slots,
                     hist,
@@ -453,11 +442,9 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             if verlet && packed_path {
                 self.zero_apart = Some(print);
             }
-            self.compact = true;
             return tally;
         }
         // the scalar kernel: pair k's output in slot k + 1
-        self.compact = false;
         let (law, nl, k_) = (&self.contact, &self.nl, k);
         let pairs = nl
             .pairs()
@@ -535,11 +522,6 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
         // gather per particle: body, pairs (canonical order), wall, drag
         let nl = &self.nl;
         let (out, slot): (&[PairOut], &[u32]) = (&self.out, &self.slot);
-        // the own pairs' outputs in runs (`kernel::Chunk::next`), after a
-        // pair stage on a lane path
-        let (compact, next) = (self.compact, &self.next[..]);
-        const CHUNK: usize = kernel::MAX_CHUNK;
-        assert!(!compact || next.len() == slot.len());
         // every slot inside the output buffer (the largest, found by the
         // pair stage over every slot), checked once so that the gather
         // reads the outputs without a check each
@@ -587,27 +569,10 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
                 }
                 let mut fs = props.body[i];
                 let mut cs = DVec3::ZERO;
-                let (a, b) = (nl.own_start[i] as usize, nl.own_start[i + 1] as usize);
-                if compact && a < b && a / CHUNK == (b - 1) / CHUNK {
-                    // the row's touching pairs, one after the other
-                    // (`kernel::Chunk::next`); a pair apart would add +0,
-                    // which turns a -0 into +0 and changes nothing else,
-                    // wherever it comes in the sum: added once first
-                    let lo = next[a] as usize;
-                    let hi = next[b - 1] as usize + (slot[b - 1] != 0) as usize;
-                    if hi - lo < b - a {
-                        fs += DVec3::ZERO;
-                    }
-                    for o in &out[lo..hi] {
-                        fs += o.f;
-                        cs += o.c;
-                    }
-                } else {
-                    for &s in &slot[a..b] {
-                        let o = at(s);
-                        fs += o.f;
-                        cs += o.c;
-                    }
+                for &s in &slot[nl.own_start[i] as usize..nl.own_start[i + 1] as usize] {
+                    let o = at(s);
+                    fs += o.f;
+                    cs += o.c;
                 }
                 for &pidx in &rev[nl.rev_start[i] as usize..nl.rev_start[i + 1] as usize] {
                     let o = at(slot_of(pidx));

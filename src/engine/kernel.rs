@@ -223,13 +223,6 @@ pub(crate) struct Chunk<'a> {
     /// For each pair, where its output is: `base + h` for the `h`-th
     /// touching pair of the chunk, 0 (a slot of zeros) for a pair apart.
     pub slot: &'a mut [u32],
-    /// For each pair, the slot of the first touching pair at or after it
-    /// in the chunk (`base + h`, `h` the touching pairs before it), touching
-    /// or not: the touching pairs of a row of the list that lies in one
-    /// chunk have the outputs `next[a]..next[b - 1] + t` (`t` whether
-    /// pair `b - 1` touches), one after the other, which the gather sums
-    /// without visiting the pairs apart.
-    pub next: &'a mut [u32],
     /// Index of `out[0]` in the whole output buffer.
     pub base: u32,
     /// `slot` holds the slots of the last evaluation, and what this
@@ -479,18 +472,15 @@ unsafe fn pass1_avx2_for<const RK: bool>(
         let touch = _mm256_cmp_pd::<_CMP_LT_OQ>(r2, rs2);
         let bits = _mm256_movemask_pd(touch) as usize;
         // slots: base + nh + (hits below the lane), 0 for a pair apart
-        let next = _mm_add_epi32(
-            _mm_set1_epi32((c.base + nh as u32) as i32),
-            // SAFETY: a table row is 16 bytes
-            unsafe { _mm_loadu_si128(pre[bits].as_ptr() as *const __m128i) },
+        let slots = _mm_and_si128(
+            _mm_add_epi32(
+                _mm_set1_epi32((c.base + nh as u32) as i32),
+                // SAFETY: a table row is 16 bytes
+                unsafe { _mm_loadu_si128(pre[bits].as_ptr() as *const __m128i) },
+            ),
+            // SAFETY: as above
+            unsafe { _mm_loadu_si128(lanes[bits].as_ptr() as *const __m128i) },
         );
-        // SAFETY: as above
-        let slots = _mm_and_si128(next, unsafe {
-            _mm_loadu_si128(lanes[bits].as_ptr() as *const __m128i)
-        });
-        let nx = &mut c.next[k..k + 4];
-        // SAFETY: 4 entries (16 bytes) from k, checked by the slice above
-        unsafe { _mm_storeu_si128(nx.as_mut_ptr() as *mut __m128i, next) };
         let sl = &mut c.slot[k..k + 4];
         // the pairs that touched at the last evaluation and no longer do
         // (with `prev_slots`; else every pair apart may hold a spring)
@@ -576,7 +566,6 @@ impl Pass1 {
     fn of(c: &Chunk, mode: SpringMode) -> Pass1 {
         let n = c.pairs.len();
         assert!(n <= MAX_CHUNK && c.springs.len() == n && c.out.len() == n && c.slot.len() == n);
-        assert!(c.next.len() == n);
         let rk = !matches!(mode, SpringMode::Verlet(_));
         assert!(!rk || c.hist.len() == n);
         Pass1 {
@@ -627,10 +616,8 @@ fn pass1_blocks<const L: usize>(
             *t = touches(p, c.images, pr);
         }
         let slots: &mut [u32; L] = (&mut c.slot[k..k + L]).try_into().unwrap();
-        let next: &mut [u32; L] = (&mut c.next[k..k + L]).try_into().unwrap();
         for (l, &t) in touch.iter().enumerate() {
             hits[nh] = (k + l) as u16;
-            next[l] = c.base + nh as u32;
             slots[l] = (c.base + nh as u32) & 0u32.wrapping_sub(t as u32);
             nh += t as usize;
         }
@@ -1131,7 +1118,6 @@ fn pass1_one(
     hits: &mut [u16; MAX_CHUNK],
     nh: &mut usize,
 ) {
-    c.next[k] = c.base + *nh as u32;
     if touches(p, c.images, &c.pairs[k]) {
         hits[*nh] = k as u16;
         c.slot[k] = c.base + *nh as u32;
@@ -1281,7 +1267,7 @@ mod tests {
     /// Every bit a chunk's evaluation produces: the touching count, the
     /// largest overlap, the springs, the touching pairs' outputs, the slots
     /// and the RK4 history.
-    type Bits = (usize, u64, Vec<u64>, Vec<u64>, Vec<u32>, Vec<u64>, Vec<u32>);
+    type Bits = (usize, u64, Vec<u64>, Vec<u64>, Vec<u32>, Vec<u64>);
 
     fn bits(v: impl IntoIterator<Item = DVec3>) -> Vec<u64> {
         v.into_iter()
@@ -1388,7 +1374,6 @@ mod tests {
                 n
             ];
             let mut slot = slot.to_vec();
-            let mut next = vec![54321u32; n];
             let p = self.kinematics();
             let mut packed = Packed::default();
             packed.fill(&p);
@@ -1403,7 +1388,6 @@ mod tests {
                 springs: &mut springs,
                 out: &mut out,
                 slot: &mut slot,
-                next: &mut next,
                 base: 77,
                 prev_slots,
                 hist: if verlet { &mut [] } else { &mut hist },
@@ -1425,7 +1409,6 @@ mod tests {
                 bits(outs),
                 slot,
                 bits(hist),
-                next,
             )
         }
     }
@@ -1469,12 +1452,6 @@ mod tests {
             let case = Case::new(&mut rng, n);
             for mode in modes {
                 let reference = case.run(Some(KernelPath::Portable), mode);
-                // each pair's next slot: the base and the touching pairs before it
-                let mut before = 0;
-                for (k, (&s, &x)) in reference.4.iter().zip(&reference.6).enumerate() {
-                    assert_eq!(x, 77 + before, "next slot of pair {k}, trial {trial}");
-                    before += (s != 0) as u32;
-                }
                 assert!(
                     reference == case.run(None, mode),
                     "16 lanes, trial {trial}, {n} pairs"

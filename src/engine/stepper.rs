@@ -61,12 +61,6 @@ pub struct Stepper<C: ContactModel = HertzMindlin, F: FluidForcing = LogLawFlow>
     pub(crate) out: Vec<PairOut>,
     /// Where pair k's output is in `out` (0 while it does not touch).
     pub(crate) slot: Vec<u32>,
-    /// Pair k's first touching slot at or after it in its chunk, after a
-    /// lane path's pair stage (`kernel::Chunk::next`).
-    pub(crate) next: Vec<u32>,
-    /// The last pair stage ran on a lane path, so that `next` holds its
-    /// runs of outputs (else the gather reads `slot` pair by pair).
-    pub(crate) compact: bool,
     /// Set after a Verlet evaluation on the AVX2 or AVX-512 path: every
     /// pair whose `slot` is 0 has a zero spring. Holds the list's build
     /// count and the springs' address and length at that evaluation, so
@@ -221,8 +215,6 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             nl: NeighborList::default(),
             out: vec![PairOut::default()],
             slot: Vec::new(),
-            next: Vec::new(),
-            compact: false,
             zero_apart: None,
             rk_apart: None,
             packed: Default::default(),
@@ -365,7 +357,6 @@ impl<C: ContactModel, F: FluidForcing> Stepper<C, F> {
             self.out
                 .resize(self.nl.pairs().len() + 1, PairOut::default());
             self.slot.resize(self.nl.pairs().len(), 0);
-            self.next.resize(self.nl.pairs().len(), 0);
             self.rk_pairs
                 .resize(self.nl.pairs().len(), Rk4Hist::default());
             if self.rolling.is_some() {
