@@ -528,13 +528,9 @@ unsafe fn pass1_avx2_for<const RK: bool>(
                 c.hist[k..k + 4].fill(Rk4Hist::default());
             } else {
                 // a later stage: the previous tangential velocity of each
-                // pair apart is zero (with `prev_slots` only those of the
-                // pairs that touched at the last stage need clearing)
-                let mut clear = if c.prev_slots {
-                    ended
-                } else {
-                    !(bits as i32) & 0xF
-                };
+                // pair apart is zero (with `prev_slots`, `ended` holds only
+                // the pairs that touched at the last stage; else all four)
+                let mut clear = ended & !(bits as i32);
                 while clear != 0 {
                     c.hist[k + clear.trailing_zeros() as usize].vt_prev = DVec3::ZERO;
                     clear &= clear - 1;
